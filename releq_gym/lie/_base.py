@@ -1,0 +1,115 @@
+"""Base class of the matrix Lie groups used by releq_gym.
+
+Every group is a namespace of static maps between the group (as ``(k, k)`` matrices) and its Lie
+algebra (as coordinate vectors of length ``dim``). Conventions follow the paper (Nordkvist & Bullo)
+and ``shared/design/ALGORITHM_NOTES.md`` section 1:
+
+* ``ad(xi) @ eta == vee(hat(xi) @ hat(eta) - hat(eta) @ hat(xi))`` (the bracket ``[xi, eta]``);
+* ``ad_star(xi) == ad(xi).T`` (dual basis);
+* ``Ad(g) @ xi == vee(g @ hat(xi) @ inverse(g))`` and ``g @ exp(xi) @ inverse(g) == exp(Ad(g) @ xi)``.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar
+
+import numpy as np
+
+Array = np.ndarray
+
+
+class MatrixLieGroup(abc.ABC):
+    """A matrix Lie group with closed-form ``exp`` and ``log``.
+
+    Subclasses are used as namespaces (``SO3.exp(w)``); they are never instantiated.
+    """
+
+    #: Dimension of the Lie algebra (the length of a coordinate vector ``xi``).
+    dim: ClassVar[int]
+    #: Size of the square matrices representing group elements.
+    matrix_dim: ClassVar[int]
+    #: Short name, used in error messages and reprs.
+    name: ClassVar[str]
+
+    @staticmethod
+    @abc.abstractmethod
+    def hat(xi: Array) -> Array:
+        """Coordinates -> Lie algebra matrix. Inverse of :meth:`vee`."""
+
+    @staticmethod
+    @abc.abstractmethod
+    def vee(X: Array) -> Array:
+        """Lie algebra matrix -> coordinates. Inverse of :meth:`hat`."""
+
+    @staticmethod
+    @abc.abstractmethod
+    def exp(xi: Array) -> Array:
+        """Exponential map, closed form: ``exp(xi) == scipy.linalg.expm(hat(xi))``."""
+
+    @staticmethod
+    @abc.abstractmethod
+    def log(g: Array) -> Array:
+        """Logarithm, the inverse of :meth:`exp` on its principal domain: ``exp(log(g)) == g``."""
+
+    @staticmethod
+    @abc.abstractmethod
+    def Ad(g: Array) -> Array:
+        """Adjoint representation: ``Ad(g) @ xi == vee(g hat(xi) g^-1)``."""
+
+    @staticmethod
+    @abc.abstractmethod
+    def ad(xi: Array) -> Array:
+        """Adjoint of the algebra: ``ad(xi) @ eta == [xi, eta]``."""
+
+    @staticmethod
+    @abc.abstractmethod
+    def inverse(g: Array) -> Array:
+        """Group inverse (closed form): ``g @ inverse(g) == identity()``."""
+
+    @classmethod
+    def identity(cls) -> Array:
+        """The identity element."""
+        return np.eye(cls.matrix_dim)
+
+    @classmethod
+    def mul_exp(cls, g: Array, xi: Array) -> Array:
+        """``g @ exp(xi)``; groups may override it with an exact composition rule."""
+        return np.asarray(g, dtype=float) @ cls.exp(xi)
+
+    @classmethod
+    def ad_star(cls, xi: Array) -> Array:
+        """Coadjoint operator ``ad*_xi`` as a matrix in the dual basis: ``ad(xi).T``."""
+        return cls.ad(xi).T
+
+    @classmethod
+    def bracket(cls, xi: Array, eta: Array) -> Array:
+        """Lie bracket ``[xi, eta] == ad(xi) @ eta``."""
+        return cls.ad(xi) @ np.asarray(eta, dtype=float)
+
+    @classmethod
+    def dexpinv(cls, u: Array, v: Array) -> Array:
+        """Inverse of the trivialised tangent of exp, truncated after third order.
+
+        ``dexp_u^{-1} v = v - 1/2 [u, v] + 1/12 [u, [u, v]] + O(|u|^4 |v|)``; enough for a
+        fourth-order Runge-Kutta-Munthe-Kaas method (Iserles et al., Acta Numerica 2000, sec. 5).
+        """
+        ad_u = cls.ad(u)
+        v = np.asarray(v, dtype=float)
+        w = ad_u @ v
+        return v - 0.5 * w + (ad_u @ w) / 12.0
+
+    @classmethod
+    def structure_constants(cls) -> Array:
+        """``C[k, i, j]`` with ``[x, y]_k == sum_ij C[k, i, j] x_i y_j`` (used by compiled kernels)."""
+        n = cls.dim
+        C = np.zeros((n, n, n))
+        eye = np.eye(n)
+        for i in range(n):
+            C[:, i, :] = cls.ad(eye[i])
+        return C
+
+    @classmethod
+    def distance_from_group(cls, g: Array) -> float:
+        """How far a matrix is from the group (0 for an exact element); see subclasses."""
+        raise NotImplementedError

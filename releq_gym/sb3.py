@@ -1,0 +1,382 @@
+"""Stable-Baselines3 adapter: an SB3 ``VecEnv`` over a Gymnasium 1.x vector environment.
+
+SB3 cannot consume a Gymnasium vector environment directly: Gymnasium 1.x vector environments
+(``CartPoleVectorEnv``, ``SyncVectorEnv``, the native batched environments of this package) use
+*next-step* autoreset (the step after an episode ends returns the first observation of the next
+one and ignores the action), batched ``info`` dicts and ``(terminated, truncated)`` flags, while
+SB3 expects *same-step* reset (the step that ends an episode already returns the first
+observation of the next one, the last observation sits in ``info["terminal_observation"]``),
+one ``info`` dict per environment and a single ``done`` flag.
+
+:class:`VecEnvAdapter` converts between the two exactly as SB3's ``DummyVecEnv`` over
+``Monitor``-wrapped single environments would behave, for the same seeds and actions:
+
+- environments that finished are reset *in the same step* through
+  ``reset(options={"reset_mask": done})`` (the Gymnasium 1.x partial reset), so the batched
+  environment never performs its own next-step autoreset; ``SAME_STEP`` vector environments
+  (``final_obs``/``final_info``) and ``DISABLED`` ones are handled as well;
+- ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``
+  (``truncated and not terminated``) as in ``DummyVecEnv``;
+- ``Monitor``-style episode statistics ``infos[i]["episode"] = {"r", "l", "t"}`` (return
+  rounded to 6 digits, length, seconds since creation), so no ``Monitor`` wrapper is needed and
+  ``env_is_wrapped(Monitor)`` reports ``True`` (``evaluate_policy`` then reads them);
+- seeding as ``DummyVecEnv``: ``seed(s)`` makes the next ``reset()`` seed sub-environment ``i``
+  with ``s + i`` (one reset of the vector environment with ``seed=s``);
+- rewards are returned as ``float32`` (as ``DummyVecEnv``), episode returns are summed in
+  ``float64`` in the same order as ``Monitor``.
+
+``releq_gym.sb3`` imports SB3 at import time; ``import releq_gym`` does not import this module,
+so SB3 stays an optional dependency (``pip install "releq_gym[train]"``).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+try:
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env.base_vec_env import (
+        VecEnv,
+        VecEnvIndices,
+        VecEnvObs,
+        VecEnvStepReturn,
+    )
+except ImportError as error:  # pragma: no cover - exercised in a subprocess test
+    raise ImportError(
+        "releq_gym.sb3 needs stable-baselines3, an optional dependency: "
+        'pip install "releq_gym[train]"'
+    ) from error
+
+__all__ = ["VecEnvAdapter", "make_vec_env", "split_vector_info"]
+
+
+def split_vector_info(
+    info: dict[str, Any], num_envs: int, keys: Iterable[str] | None = None
+) -> list[dict[str, Any]]:
+    """Turn a Gymnasium vector ``info`` dict into one dict per sub-environment.
+
+    A Gymnasium vector info holds, for each key ``k``, an array ``info[k]`` with one entry per
+    sub-environment and a boolean mask ``info["_k"]`` telling which entries are set; nested
+    dicts follow the same layout. Arrays are copied once (batched environments may reuse their
+    buffers from step to step), so the per-environment values never alias the environment.
+    ``keys`` restricts the top-level keys that are kept (``None`` keeps all).
+    """
+    infos: list[dict[str, Any]] = [{} for _ in range(num_envs)]
+    wanted = None if keys is None else set(keys)
+    for key, value in info.items():
+        if key.startswith("_") or (wanted is not None and key not in wanted):
+            continue
+        mask = info.get("_" + key)
+        if isinstance(value, dict):
+            values: Sequence[Any] = split_vector_info(value, num_envs)
+        elif isinstance(value, np.ndarray):
+            values = np.array(value, copy=True)
+        else:
+            values = value
+        if len(values) != num_envs:
+            raise ValueError(
+                f"info[{key!r}] has {len(values)} entries, expected one per sub-environment "
+                f"({num_envs})"
+            )
+        if mask is None or bool(np.all(mask)):
+            for env_info, env_value in zip(infos, values):
+                env_info[key] = env_value
+        else:
+            for index in np.flatnonzero(mask):
+                infos[index][key] = values[index]
+    return infos
+
+
+def _autoreset_mode(venv: VectorEnv) -> AutoresetMode:
+    mode = venv.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
+    if isinstance(mode, AutoresetMode):
+        return mode
+    try:
+        return AutoresetMode(mode)
+    except ValueError:
+        return AutoresetMode[str(mode).upper()]
+
+
+class VecEnvAdapter(VecEnv):
+    """An SB3 ``VecEnv`` over a Gymnasium 1.x ``VectorEnv`` (see the module docstring).
+
+    :param venv: the Gymnasium vector environment. With ``NEXT_STEP`` (the default) or
+        ``DISABLED`` autoreset it must accept ``reset(options={"reset_mask": mask})`` and clear
+        its pending autoreset for the masked sub-environments (as ``SyncVectorEnv`` and the
+        native environments of this package do; ``CartPoleVectorEnv`` does not).
+    :param monitor: add ``Monitor``-style ``episode`` statistics to the infos.
+    :param info_keys: top-level info keys passed on to SB3 (``None``: all). Splitting a batched
+        info into one dict per environment costs about a microsecond per key and environment;
+        pass ``()`` at very large batch sizes if the infos are not needed.
+    """
+
+    def __init__(
+        self,
+        venv: VectorEnv,
+        *,
+        monitor: bool = True,
+        info_keys: Iterable[str] | None = None,
+    ) -> None:
+        self.venv = venv
+        self.autoreset_mode = _autoreset_mode(venv)
+        self.monitor = monitor
+        self.info_keys = None if info_keys is None else tuple(info_keys)
+        # the "sync"/"async" vectorizers hold real sub-environments
+        self._sub_envs: list[gym.Env] | None = getattr(venv, "envs", None)
+        # SB3's VecEnv.__init__ reads render_mode through get_attr, so venv must be set first.
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self.metadata = dict(venv.metadata)
+        self.t_start = time.time()
+        self._episode_returns = np.zeros(self.num_envs, dtype=np.float64)
+        self._episode_lengths = np.zeros(self.num_envs, dtype=np.int64)
+        self._actions: np.ndarray | None = None
+        self._reset_mask_checked = False
+
+    # ------------------------------------------------------------------ reset / step
+    def _reset_arguments(self) -> dict[str, Any]:
+        arguments: dict[str, Any] = {}
+        seeds = self._seeds
+        if any(seed is not None for seed in seeds):
+            first = seeds[0]
+            if first is not None and all(
+                seed == first + index for index, seed in enumerate(seeds)
+            ):
+                arguments["seed"] = int(first)  # sub-environment i gets first + i
+            else:
+                arguments["seed"] = [None if seed is None else int(seed) for seed in seeds]
+        options = self._options
+        if any(options):
+            if any(option != options[0] for option in options):
+                raise ValueError(
+                    "a batched environment is reset with one options dict for all "
+                    "sub-environments; set_options() got different ones"
+                )
+            arguments["options"] = dict(options[0])
+        return arguments
+
+    def reset(self) -> VecEnvObs:
+        observations, info = self.venv.reset(**self._reset_arguments())
+        self.reset_infos = split_vector_info(info, self.num_envs, self.info_keys)
+        self._episode_returns[:] = 0.0
+        self._episode_lengths[:] = 0
+        self._reset_seeds()
+        self._reset_options()
+        return np.array(observations, copy=True)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async()")
+        actions, self._actions = self._actions, None
+        observations, rewards, terminated, truncated, info = self.venv.step(actions)
+        observations = np.array(observations, copy=True)
+        rewards = np.asarray(rewards)
+        terminated = np.asarray(terminated, dtype=bool)
+        truncated = np.asarray(truncated, dtype=bool)
+        dones = terminated | truncated
+
+        if self.autoreset_mode is AutoresetMode.SAME_STEP and dones.any():
+            # the vector env already reset: its info is the reset info for finished envs
+            final_info = info.get("final_info", {})
+            final_obs = info["final_obs"]
+            reset_infos = split_vector_info(
+                {k: v for k, v in info.items() if k not in ("final_info", "final_obs", "_final_info", "_final_obs")},
+                self.num_envs,
+                self.info_keys,
+            )
+            step_infos = split_vector_info(final_info, self.num_envs, self.info_keys)
+            infos = [
+                step_infos[index] if dones[index] else reset_infos[index]
+                for index in range(self.num_envs)
+            ]
+            terminal_observations = {int(i): np.array(final_obs[i], copy=True) for i in np.flatnonzero(dones)}
+            for index in terminal_observations:
+                self.reset_infos[index] = reset_infos[index]
+        else:
+            infos = split_vector_info(info, self.num_envs, self.info_keys)
+            terminal_observations = {}
+            if dones.any():
+                finished = np.flatnonzero(dones)
+                for index in finished:
+                    terminal_observations[int(index)] = observations[index].copy()
+                reset_observations, reset_info = self.venv.reset(
+                    options={"reset_mask": dones.copy()}
+                )
+                reset_observations = np.asarray(reset_observations)
+                if not self._reset_mask_checked:
+                    self._check_reset_mask(observations, reset_observations, dones)
+                observations[dones] = reset_observations[dones]
+                reset_infos = split_vector_info(reset_info, self.num_envs, self.info_keys)
+                for index in finished:
+                    self.reset_infos[index] = reset_infos[index]
+
+        rewards64 = rewards.astype(np.float64, copy=False)
+        self._episode_returns += rewards64
+        self._episode_lengths += 1
+        now = time.time()
+        for index, env_info in enumerate(infos):
+            env_info["TimeLimit.truncated"] = bool(truncated[index] and not terminated[index])
+        for index, terminal_observation in terminal_observations.items():
+            env_info = infos[index]
+            env_info["terminal_observation"] = terminal_observation
+            if self.monitor:
+                env_info["episode"] = {
+                    "r": round(float(self._episode_returns[index]), 6),
+                    "l": int(self._episode_lengths[index]),
+                    "t": round(now - self.t_start, 6),
+                }
+            self._episode_returns[index] = 0.0
+            self._episode_lengths[index] = 0
+        return observations, rewards.astype(np.float32), dones, infos
+
+    def _check_reset_mask(
+        self, observations: np.ndarray, reset_observations: np.ndarray, dones: np.ndarray
+    ) -> None:
+        """Once: a masked reset must leave the other sub-environments alone."""
+        self._reset_mask_checked = True
+        if dones.all() or reset_observations.shape != observations.shape:
+            self._reset_mask_checked = False
+            return
+        if not np.array_equal(reset_observations[~dones], observations[~dones]):
+            raise RuntimeError(
+                f"{self.venv!r} ignored reset(options={{'reset_mask': ...}}): it reset "
+                "sub-environments outside the mask. VecEnvAdapter needs partial resets "
+                "(SyncVectorEnv and the releq_gym batched environments support them, "
+                "CartPoleVectorEnv does not: use vectorization_mode='sync')."
+            )
+
+    def close(self) -> None:
+        self.venv.close()
+
+    # ------------------------------------------------------------------ attributes / methods
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        return [int(index) for index in self._get_indices(indices)]
+
+    def _covers_all(self, indices: VecEnvIndices) -> bool:
+        return sorted(set(self._indices(indices))) == list(range(self.num_envs))
+
+    def _vector_attr(self, attr_name: str) -> Any:
+        try:
+            return getattr(self.venv, attr_name)
+        except AttributeError:
+            return getattr(self.venv.unwrapped, attr_name)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """Attribute of each requested sub-environment.
+
+        Over real sub-environments (``sync`` vectorization) each one is asked; a batched
+        environment has one value for all of them (per-environment state is in the infos).
+        """
+        selected = self._indices(indices)
+        if self._sub_envs is not None:
+            return [self._sub_envs[index].get_wrapper_attr(attr_name) for index in selected]
+        value = self._vector_attr(attr_name)
+        return [value for _ in selected]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute; a batched environment only allows setting it for all indices."""
+        selected = self._indices(indices)
+        if self._sub_envs is not None:
+            for index in selected:
+                setattr(self._sub_envs[index], attr_name, value)
+            return
+        if not self._covers_all(indices):
+            raise ValueError(
+                "a batched environment shares its attributes: set_attr needs indices=None"
+            )
+        setattr(self.venv.unwrapped, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        """Call a method of each requested sub-environment.
+
+        Over real sub-environments each one is called. On a batched environment the method is
+        called once on it and its result is returned for each requested index.
+        """
+        selected = self._indices(indices)
+        if self._sub_envs is not None:
+            return [
+                self._sub_envs[index].get_wrapper_attr(method_name)(*method_args, **method_kwargs)
+                for index in selected
+            ]
+        result = self._vector_attr(method_name)(*method_args, **method_kwargs)
+        return [result for _ in selected]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """``Monitor`` counts as present when episode statistics are on (they are Monitor's)."""
+        selected = self._indices(indices)
+        provided = self.monitor and issubclass(Monitor, wrapper_class)
+        if self._sub_envs is not None:
+            from stable_baselines3.common.env_util import is_wrapped
+
+            return [
+                provided or is_wrapped(self._sub_envs[index], wrapper_class) for index in selected
+            ]
+        return [provided for _ in selected]
+
+    # ------------------------------------------------------------------ rendering
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        if self.render_mode != "rgb_array":
+            warnings.warn(
+                f"The render mode is {self.render_mode}, but this method assumes it is "
+                "`rgb_array` to obtain images."
+            )
+            return [None for _ in range(self.num_envs)]
+        frames = self.venv.render()
+        if frames is None:
+            return [None for _ in range(self.num_envs)]
+        return list(frames)
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """As SB3: rgb_array frames of all sub-environments tiled into one image."""
+        return super().render(mode=mode)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.venv!r}, num_envs={self.num_envs})"
+
+
+def make_vec_env(
+    env_id: str,
+    n_envs: int = 1,
+    seed: int | None = None,
+    *,
+    monitor: bool = True,
+    info_keys: Iterable[str] | None = None,
+    vectorization_mode: str | None = None,
+    **env_kwargs: Any,
+) -> VecEnvAdapter:
+    """An SB3 ``VecEnv`` of ``n_envs`` environments ``env_id``, like SB3's ``make_vec_env``.
+
+    Uses the id's native batched environment (``gym.make_vec(...,
+    vectorization_mode="vector_entry_point")``) when it has one, else Gymnasium's
+    ``SyncVectorEnv`` of ``gym.make(env_id)``; ``vectorization_mode`` overrides that choice.
+    ``env_kwargs`` go to the environment constructor (for example ``max_episode_steps``,
+    ``steps_per_period``). As SB3's ``make_vec_env``: the action space is seeded with ``seed``
+    and ``seed(seed)`` is called, so the first ``reset()`` seeds sub-environment ``i`` with
+    ``seed + i`` (``seed=None`` draws a random one). Unlike SB3's, ``render_mode`` defaults to
+    ``None`` (pass ``render_mode="rgb_array"`` for video recording).
+    """
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be at least 1, got {n_envs}")
+    # vectorization_mode=None: make_vec picks the vector_entry_point when the id has one,
+    # else "sync"; it also imports the module of a "module:Env-v0" id.
+    venv = gym.make_vec(
+        env_id, num_envs=n_envs, vectorization_mode=vectorization_mode, **env_kwargs
+    )
+    vec_env = VecEnvAdapter(venv, monitor=monitor, info_keys=info_keys)
+    if seed is not None:
+        vec_env.action_space.seed(seed)
+    vec_env.seed(seed)
+    return vec_env

@@ -1,11 +1,20 @@
-"""A structure-preserving integrator for (1) and (3): Runge-Kutta-Munthe-Kaas of order 4.
+"""A structure-preserving integrator for (1)-(3): momentum-preserving Runge-Kutta-Munthe-Kaas 4.
 
-The velocity equation (3) does not involve ``g`` (left invariance), so its stages are those of the
-classical RK4 method; the configuration is advanced as ``g1 = g0 exp(Theta)`` with the RKMK
-increments ``k_i = dexp^{-1}_{-u_i}(xi_i)`` (the sign because ``g_dot = g xi`` multiplies on the right) (Munthe-Kaas 1998; Iserles et al., Acta Numerica 2000,
-sec. 5). The group exponential is the closed form of each group, so ``g`` stays on the group to
-machine precision without re-orthonormalisation. The force is held constant over a call
-(zero-order hold); ``substeps`` splits the interval into equal internal steps.
+Over one step write ``g(s) = g0 exp(Theta(s))`` and let ``lam(s) = Ad*_{exp(-Theta(s))} I xi(s)``
+be the momentum seen from the frame of ``g0``. Left invariance of (2) gives the system
+
+    Theta' = dexp^{-1}_{-Theta}(xi),    lam' = Ad*_{exp(-Theta)} F u,
+    xi = I^{-1} Ad*_{exp(Theta)} lam,
+
+with ``Theta(0) = 0`` and ``lam(0) = I xi0``; it is integrated with the classical RK4 tableau
+(Munthe-Kaas 1998; Iserles et al., Acta Numerica 2000, sec. 5), and ``g1 = g0 exp(Theta(h))``.
+
+Why this form: the configuration is advanced by the closed-form exponential, so it stays on the
+group to rounding; without force ``lam`` is constant, so the spatial momentum
+``Ad*_{g^-1} I xi`` is conserved to rounding as well (an RK4 step on ``xi`` alone lets the planar
+body's momentum drift by 1e-2 over 1e4 steps at ``|xi| = 1``); kinetic energy and the velocity are
+fourth-order accurate. The force is held constant over a call (zero-order hold); ``substeps``
+splits the interval into equal internal steps.
 
 :func:`rkmk4_step` is the readable reference; :mod:`releq_gym.mechanics.kernels` holds the
 compiled batched twin used by the environments, tested against it.
@@ -18,6 +27,10 @@ import numpy as np
 from .system import MechanicalSystem
 
 Array = np.ndarray
+
+#: Classical RK4 tableau (c, a, b).
+RK4_A = ((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0))
+RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 
 
 def rkmk4_step(
@@ -36,33 +49,32 @@ def rkmk4_step(
         xi: body velocity, ``(n,)``.
         u: the force coefficients ``(m,)`` (``None`` for zero force).
         dt: the interval.
-        substeps: number of equal internal RKMK4 steps.
+        substeps: number of equal internal steps.
 
     Returns:
         ``(g, xi)`` at ``t + dt``.
     """
     if substeps < 1:
         raise ValueError(f"substeps must be >= 1, got {substeps}")
-    G = system.group
-    Bu = np.zeros(system.n) if u is None else system.B @ np.asarray(u, dtype=float)
-    f = lambda v: system.velocity_rhs(v) + Bu  # noqa: E731
+    G, I, Iinv = system.group, system.inertia, system.inertia_inv
+    Fu = np.zeros(system.n) if u is None else system.forces @ np.asarray(u, dtype=float)
     h = dt / substeps
     g = np.array(g, dtype=float)
     xi = np.array(xi, dtype=float)
     for _ in range(substeps):
-        F1 = f(xi)
-        Y2 = xi + 0.5 * h * F1
-        F2 = f(Y2)
-        Y3 = xi + 0.5 * h * F2
-        F3 = f(Y3)
-        Y4 = xi + h * F3
-        F4 = f(Y4)
-        k1 = xi
-        # g = g0 exp(u) with g_dot = g xi gives u_dot = dexp^{-1}_{-u}(xi) (right-trivialised)
-        k2 = G.dexpinv(-0.5 * h * k1, Y2)
-        k3 = G.dexpinv(-0.5 * h * k2, Y3)
-        k4 = G.dexpinv(-h * k3, Y4)
-        theta = (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        lam0 = I @ xi
+        k_theta: list[Array] = []
+        k_lam: list[Array] = []
+        for a in RK4_A:
+            theta = h * sum((aj * kj for aj, kj in zip(a, k_theta)), np.zeros(system.n))
+            lam = lam0 + h * sum((aj * kj for aj, kj in zip(a, k_lam)), np.zeros(system.n))
+            H = G.exp(theta)
+            xi_stage = Iinv @ (G.Ad(H).T @ lam)
+            k_theta.append(G.dexpinv(-theta, xi_stage))
+            k_lam.append(G.Ad(G.inverse(H)).T @ Fu)
+        theta = h * sum(b * k for b, k in zip(RK4_B, k_theta))
+        lam = lam0 + h * sum(b * k for b, k in zip(RK4_B, k_lam))
+        H = G.exp(theta)
         g = G.mul_exp(g, theta)
-        xi = xi + (h / 6.0) * (F1 + 2.0 * F2 + 2.0 * F3 + F4)
+        xi = Iinv @ (G.Ad(H).T @ lam)
     return g, xi

@@ -1,9 +1,10 @@
 """Compiled (numba) batched twin of :func:`~releq_gym.mechanics.integrator.rkmk4_step`.
 
-Arrays are batch-major ``g: (N, 3, 3)``, ``xi: (N, 3)``, ``Bu: (N, 3)`` and are updated in place,
-so that one kernel serves a batch of 8192 environments and a single environment (``N = 1``) alike.
-The system enters through plain arrays: the structure constants ``C`` of the algebra, ``I`` and
-``I^{-1}``, and a group code (:data:`GROUP_CODES`) that selects the closed-form exponential.
+Arrays are batch-major ``g: (N, 3, 3)``, ``xi: (N, 3)``, ``Fu: (N, 3)`` (the force ``F u`` in the
+dual basis) and are updated in place, so that one kernel serves a batch of 8192 environments and a
+single environment (``N = 1``) alike. The system enters through ``I``, ``I^{-1}`` and a group code
+(:data:`GROUP_CODES`) that selects the group's closed forms (bracket, exp, Ad), written out per
+group because a generic structure-constant loop costs about three times as much.
 """
 
 from __future__ import annotations
@@ -22,54 +23,28 @@ _JIT = dict(cache=True, fastmath=False, nogil=True)
 
 
 @nb.njit(**_JIT)
-def _bracket(C, x, y, out):
-    for k in range(3):
-        s = 0.0
-        for i in range(3):
-            for j in range(3):
-                s += C[k, i, j] * x[i] * y[j]
-        out[k] = s
+def bracket(code, a, b, out):
+    """``out = [a, b]``."""
+    if code == 0:
+        out[0] = a[1] * b[2] - a[2] * b[1]
+        out[1] = a[2] * b[0] - a[0] * b[2]
+        out[2] = a[0] * b[1] - a[1] * b[0]
+    else:
+        out[0] = 0.0
+        out[1] = a[2] * b[0] - a[0] * b[2]
+        out[2] = a[0] * b[1] - a[1] * b[0]
 
 
 @nb.njit(**_JIT)
-def _rhs(C, I, Iinv, xi, Bu, out, tmp, tmp2):
-    # out = I^{-1} ad*_xi (I xi) + Bu ;  (ad_xi^T p)_i = sum_{k,j} C[k, j, i] xi_j p_k
-    for a in range(3):
-        s = 0.0
-        for b in range(3):
-            s += I[a, b] * xi[b]
-        tmp[a] = s
-    for i in range(3):
-        s = 0.0
-        for k in range(3):
-            for j in range(3):
-                s += C[k, j, i] * xi[j] * tmp[k]
-        tmp2[i] = s
-    for a in range(3):
-        s = Bu[a]
-        for b in range(3):
-            s += Iinv[a, b] * tmp2[b]
-        out[a] = s
-
-
-@nb.njit(**_JIT)
-def _dexpinv(C, u, v, out, t1, t2):
-    # callers pass u = -(stage increment): see integrator.py
-    _bracket(C, u, v, t1)
-    _bracket(C, u, t1, t2)
-    for k in range(3):
-        out[k] = v[k] - 0.5 * t1[k] + t2[k] / 12.0
-
-
-@nb.njit(**_JIT)
-def _exp_into(code, w, E):
-    if code == 0:  # SO(3), Rodrigues
+def exp_into(code, w, E):
+    """``E = exp(w)`` in closed form (Rodrigues for SO(3); SE(2) as in :class:`SE2`)."""
+    if code == 0:
         t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
-        t = math.sqrt(t2)
-        if t < _SMALL:
+        if t2 < _SMALL * _SMALL:
             a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
             b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
         else:
+            t = math.sqrt(t2)
             a = math.sin(t) / t
             b = (1.0 - math.cos(t)) / t2
         x, y, z = w[0], w[1], w[2]
@@ -82,7 +57,7 @@ def _exp_into(code, w, E):
         E[2, 0] = -a * y + b * x * z
         E[2, 1] = a * x + b * y * z
         E[2, 2] = 1.0 - b * (x * x + y * y)
-    else:  # SE(2), xi = (omega, v1, v2)
+    else:
         t = w[0]
         if abs(t) < _SMALL:
             t2 = t * t
@@ -104,44 +79,153 @@ def _exp_into(code, w, E):
 
 
 @nb.njit(**_JIT)
-def _step_one(code, C, I, Iinv, g, xi, Bu, h, substeps, W):
-    # W: (16, 3) scratch rows; E, G2: 3x3 scratch taken from W-free locals
-    F1, F2, F3, F4 = W[0], W[1], W[2], W[3]
-    Y, k2, k3, k4 = W[4], W[5], W[6], W[7]
-    u, t1, t2, tmp, tmp2, theta = W[8], W[9], W[10], W[11], W[12], W[13]
-    E = np.empty((3, 3))
-    G2 = np.empty((3, 3))
+def Ad_T_into(code, E, lam, out):
+    """``out = Ad_E^T lam`` (= ``Ad*_{E} lam`` in the dual basis)."""
+    if code == 0:
+        for i in range(3):
+            out[i] = E[0, i] * lam[0] + E[1, i] * lam[1] + E[2, i] * lam[2]
+    else:
+        c, s, p1, p2 = E[0, 0], E[1, 0], E[0, 2], E[1, 2]
+        out[0] = lam[0] + p2 * lam[1] - p1 * lam[2]
+        out[1] = c * lam[1] + s * lam[2]
+        out[2] = -s * lam[1] + c * lam[2]
+
+
+@nb.njit(**_JIT)
+def Ad_inv_T_into(code, E, f, out):
+    """``out = Ad_{E^-1}^T f``."""
+    if code == 0:
+        for i in range(3):
+            out[i] = E[i, 0] * f[0] + E[i, 1] * f[1] + E[i, 2] * f[2]
+    else:
+        c, s, p1, p2 = E[0, 0], E[1, 0], E[0, 2], E[1, 2]
+        q1 = -(c * p1 + s * p2)
+        q2 = s * p1 - c * p2
+        out[0] = f[0] + q2 * f[1] - q1 * f[2]
+        out[1] = c * f[1] - s * f[2]
+        out[2] = s * f[1] + c * f[2]
+
+
+@nb.njit(**_JIT, inline="always")
+def _exp_t(code, w0, w1, w2):
+    """exp as a 9-tuple (row-major); scalar twin of :func:`exp_into` (kept in registers)."""
+    if code == 0:
+        t2 = w0 * w0 + w1 * w1 + w2 * w2
+        if t2 < _SMALL * _SMALL:
+            a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
+            b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
+        else:
+            t = math.sqrt(t2)
+            a = math.sin(t) / t
+            b = (1.0 - math.cos(t)) / t2
+        return (
+            1.0 - b * (w1 * w1 + w2 * w2), -a * w2 + b * w0 * w1, a * w1 + b * w0 * w2,
+            a * w2 + b * w0 * w1, 1.0 - b * (w0 * w0 + w2 * w2), -a * w0 + b * w1 * w2,
+            -a * w1 + b * w0 * w2, a * w0 + b * w1 * w2, 1.0 - b * (w0 * w0 + w1 * w1),
+        )
+    if abs(w0) < _SMALL:
+        t2 = w0 * w0
+        s = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
+        c = w0 / 2.0 - w0 * t2 / 24.0 + w0 * t2 * t2 / 720.0
+    else:
+        s = math.sin(w0) / w0
+        c = (1.0 - math.cos(w0)) / w0
+    ct, st = math.cos(w0), math.sin(w0)
+    return (ct, -st, s * w1 - c * w2, st, ct, c * w1 + s * w2, 0.0, 0.0, 1.0)
+
+
+@nb.njit(**_JIT, inline="always")
+def _bracket_t(code, a0, a1, a2, b0, b1, b2):
+    if code == 0:
+        return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return 0.0, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@nb.njit(**_JIT, inline="always")
+def _Ad_T_t(code, E, l0, l1, l2):
+    """``Ad_E^T lam`` for E a 9-tuple."""
+    if code == 0:
+        return (
+            E[0] * l0 + E[3] * l1 + E[6] * l2,
+            E[1] * l0 + E[4] * l1 + E[7] * l2,
+            E[2] * l0 + E[5] * l1 + E[8] * l2,
+        )
+    c, s, p1, p2 = E[0], E[3], E[2], E[5]
+    return l0 + p2 * l1 - p1 * l2, c * l1 + s * l2, -s * l1 + c * l2
+
+
+@nb.njit(**_JIT, inline="always")
+def _Ad_inv_T_t(code, E, f0, f1, f2):
+    """``Ad_{E^-1}^T f`` for E a 9-tuple."""
+    if code == 0:
+        return (
+            E[0] * f0 + E[1] * f1 + E[2] * f2,
+            E[3] * f0 + E[4] * f1 + E[5] * f2,
+            E[6] * f0 + E[7] * f1 + E[8] * f2,
+        )
+    c, s, p1, p2 = E[0], E[3], E[2], E[5]
+    q1 = -(c * p1 + s * p2)
+    q2 = s * p1 - c * p2
+    return f0 + q2 * f1 - q1 * f2, c * f1 - s * f2, s * f1 + c * f2
+
+
+@nb.njit(**_JIT, inline="always")
+def _stage(code, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
+    """One RKMK stage: ``xi = I^-1 Ad*_{exp theta} lam``; returns
+    ``(dexp^{-1}_{-theta} xi, Ad*_{exp -theta} F u)``."""
+    E = _exp_t(code, t0, t1, t2)
+    m0, m1, m2 = _Ad_T_t(code, E, l0, l1, l2)
+    x0 = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
+    x1 = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
+    x2 = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
+    c0, c1, c2 = _bracket_t(code, t0, t1, t2, x0, x1, x2)  # [theta, xi]
+    d0, d1, d2 = _bracket_t(code, t0, t1, t2, c0, c1, c2)  # [theta, [theta, xi]]
+    k0 = x0 + 0.5 * c0 + d0 / 12.0
+    k1 = x1 + 0.5 * c1 + d1 / 12.0
+    k2 = x2 + 0.5 * c2 + d2 / 12.0
+    j0, j1, j2 = _Ad_inv_T_t(code, E, f0, f1, f2)
+    return k0, k1, k2, j0, j1, j2
+
+
+@nb.njit(**_JIT)
+def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
+    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size ``h``."""
+    f0, f1, f2 = Fu[0], Fu[1], Fu[2]
     for _ in range(substeps):
-        _rhs(C, I, Iinv, xi, Bu, F1, tmp, tmp2)
-        for a in range(3):
-            Y[a] = xi[a] + 0.5 * h * F1[a]
-            u[a] = -0.5 * h * xi[a]
-        _rhs(C, I, Iinv, Y, Bu, F2, tmp, tmp2)
-        _dexpinv(C, u, Y, k2, t1, t2)
-        for a in range(3):
-            Y[a] = xi[a] + 0.5 * h * F2[a]
-            u[a] = -0.5 * h * k2[a]
-        _rhs(C, I, Iinv, Y, Bu, F3, tmp, tmp2)
-        _dexpinv(C, u, Y, k3, t1, t2)
-        for a in range(3):
-            Y[a] = xi[a] + h * F3[a]
-            u[a] = -h * k3[a]
-        _rhs(C, I, Iinv, Y, Bu, F4, tmp, tmp2)
-        _dexpinv(C, u, Y, k4, t1, t2)
-        for a in range(3):
-            theta[a] = (h / 6.0) * (xi[a] + 2.0 * k2[a] + 2.0 * k3[a] + k4[a])
-            xi[a] = xi[a] + (h / 6.0) * (F1[a] + 2.0 * F2[a] + 2.0 * F3[a] + F4[a])
-        _exp_into(code, theta, E)
-        angle = math.atan2(g[1, 0], g[0, 0]) + theta[0]  # SE(2) only, see SE2.mul_exp
+        v0, v1, v2 = xi[0], xi[1], xi[2]
+        L0 = I[0, 0] * v0 + I[0, 1] * v1 + I[0, 2] * v2
+        L1 = I[1, 0] * v0 + I[1, 1] * v1 + I[1, 2] * v2
+        L2 = I[2, 0] * v0 + I[2, 1] * v1 + I[2, 2] * v2
+        # stage 1: theta = 0, so xi = xi0 and Ad* is the identity
+        a0, a1, a2, A0, A1, A2 = v0, v1, v2, f0, f1, f2
+        hh = 0.5 * h
+        b0, b1, b2, B0, B1, B2 = _stage(
+            code, Iinv, hh * a0, hh * a1, hh * a2, L0 + hh * A0, L1 + hh * A1, L2 + hh * A2, f0, f1, f2
+        )
+        c0, c1, c2, C0, C1, C2 = _stage(
+            code, Iinv, hh * b0, hh * b1, hh * b2, L0 + hh * B0, L1 + hh * B1, L2 + hh * B2, f0, f1, f2
+        )
+        d0, d1, d2, D0, D1, D2 = _stage(
+            code, Iinv, h * c0, h * c1, h * c2, L0 + h * C0, L1 + h * C1, L2 + h * C2, f0, f1, f2
+        )
+        w = h / 6.0
+        t0 = w * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+        t1 = w * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+        t2 = w * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+        l0 = L0 + w * (A0 + 2.0 * B0 + 2.0 * C0 + D0)
+        l1 = L1 + w * (A1 + 2.0 * B1 + 2.0 * C1 + D1)
+        l2 = L2 + w * (A2 + 2.0 * B2 + 2.0 * C2 + D2)
+        E = _exp_t(code, t0, t1, t2)
+        m0, m1, m2 = _Ad_T_t(code, E, l0, l1, l2)
+        xi[0] = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
+        xi[1] = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
+        xi[2] = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
+        angle = math.atan2(g[1, 0], g[0, 0]) + t0  # SE(2) only: see SE2.mul_exp
         for r in range(3):
-            for c in range(3):
-                s = 0.0
-                for k in range(3):
-                    s += g[r, k] * E[k, c]
-                G2[r, c] = s
-        for r in range(3):
-            for c in range(3):
-                g[r, c] = G2[r, c]
+            g0, g1, g2 = g[r, 0], g[r, 1], g[r, 2]
+            g[r, 0] = g0 * E[0] + g1 * E[3] + g2 * E[6]
+            g[r, 1] = g0 * E[1] + g1 * E[4] + g2 * E[7]
+            g[r, 2] = g0 * E[2] + g1 * E[5] + g2 * E[8]
         if code == 1:
             ca, sa = math.cos(angle), math.sin(angle)
             g[0, 0] = ca
@@ -151,21 +235,19 @@ def _step_one(code, C, I, Iinv, g, xi, Bu, h, substeps, W):
 
 
 @nb.njit(**_JIT)
-def rkmk4_batch(code, C, I, Iinv, g, xi, Bu, dt, substeps):
-    """In place: advance every ``(g[i], xi[i])`` by ``dt`` under the force ``Bu[i]`` (held)."""
+def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
+    """In place: advance every ``(g[i], xi[i])`` by ``dt`` under the force ``Fu[i]`` (held)."""
     h = dt / substeps
-    W = np.empty((16, 3))
     for i in range(g.shape[0]):
-        _step_one(code, C, I, Iinv, g[i], xi[i], Bu[i], h, substeps, W)
+        step_one(code, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
 
 
-def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
-    """``(group code, C, I, I^{-1})`` for :func:`rkmk4_batch`."""
+def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(group code, I, I^{-1})`` for :func:`rkmk4_batch`."""
     if system.group not in GROUP_CODES or system.n != 3:
         raise ValueError(f"compiled kernels support SO(3) and SE(2), not {system.group.name}")
     return (
         GROUP_CODES[system.group],
-        np.ascontiguousarray(system.group.structure_constants()),
         np.ascontiguousarray(system.inertia, dtype=float),
         np.ascontiguousarray(system.inertia_inv, dtype=float),
     )

@@ -1,0 +1,89 @@
+"""experiments.perf --quick runs end to end and writes well-formed results (timings not checked)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from experiments import perf  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_quick_run_end_to_end(tmp_path):
+    json_path = tmp_path / "results" / "perf.json"
+    markdown_path = tmp_path / "perf.md"
+    command = [
+        sys.executable,
+        "-m",
+        "experiments.perf",
+        "--quick",
+        "--no-progress",
+        "--json",
+        str(json_path),
+        "--markdown",
+        str(markdown_path),
+    ]
+    result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    for title in ("(a) Single", "(b) Batched", "(c) SB3 PPO", "(d) Peak memory", "Targets"):
+        assert title in result.stdout
+    assert "AMD" in result.stdout or "cpu=" in result.stdout
+
+    results = json.loads(json_path.read_text())
+    assert not list(json_path.parent.glob(".*.tmp"))  # atomic write left no temporary file
+    assert {"machine", "settings", "single", "batched", "ppo", "memory", "targets", "duration_s"} <= set(results)
+    for key in ("cpu", "logical_cores", "python", "numpy", "numba", "gymnasium"):
+        assert results["machine"][key]
+    ids = list(perf.OUR_IDS)
+    assert results["settings"]["quick"] is True
+
+    single = {row["env_id"]: row for row in results["single"]}
+    assert set(single) == {*ids, "Pendulum-v1", "CartPole-v1"}
+    assert single["Pendulum-v1"]["ratio_pendulum"] == pytest.approx(1.0)
+    for row in single.values():
+        assert row["steps_per_s"] > 0 and len(row["samples"]) == results["settings"]["repeats"]
+
+    sizes = results["settings"]["batch_sizes"]
+    batched = {(row["env_id"], row["num_envs"]): row for row in results["batched"]}
+    assert set(batched) == {(env_id, n) for env_id in (*ids, "CartPole-v1") for n in sizes}
+    for (env_id, _), row in batched.items():
+        assert row["steps_per_s"] > 0
+        if env_id == "CartPole-v1":
+            assert row["vector_env"] == "CartPoleVectorEnv"
+        else:
+            assert row["vector_env"] != "SyncVectorEnv"  # the native batched environment
+
+    ppo = results["ppo"]
+    assert {row["env_id"] for row in ppo} == {*ids, "Pendulum-v1"}
+    assert len(ppo) == 1 + 2 * len(ids) and all(row["steps_per_s"] > 0 for row in ppo)
+
+    memory = {row["env_id"]: row for row in results["memory"]}
+    assert set(memory) == {*ids, "CartPole-v1"}
+    for row in memory.values():
+        assert "error" not in row, row.get("error")
+        assert row["num_envs"] == results["settings"]["memory_n"]
+        assert row["tracemalloc_peak_mib"] > 0
+
+    names = [target["name"] for target in results["targets"]]
+    assert len(names) == 2 * len(ids)  # (a) and (c) per id; (b) needs N=1024, not in --quick
+    assert all(isinstance(target["met"], bool) for target in results["targets"])
+
+    markdown = markdown_path.read_text()
+    assert markdown.startswith("# Performance benchmark")
+    assert markdown.count("| env |") == 4 and "| target |" in markdown
+    assert "Machine:" in markdown
+
+
+def test_write_atomic_replaces(tmp_path):
+    path = tmp_path / "out.json"
+    perf.write_atomic(path, "1")
+    perf.write_atomic(path, "2")
+    assert path.read_text() == "2"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]

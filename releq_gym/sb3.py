@@ -64,20 +64,28 @@ def split_vector_info(
 
     A Gymnasium vector info holds, for each key ``k``, an array ``info[k]`` with one entry per
     sub-environment and a boolean mask ``info["_k"]`` telling which entries are set; nested
-    dicts follow the same layout. Arrays are copied once (batched environments may reuse their
+    dicts follow the same layout. One-dimensional arrays become Python scalars (as in a single
+    environment's info); other arrays are copied once (batched environments may reuse their
     buffers from step to step), so the per-environment values never alias the environment.
     ``keys`` restricts the top-level keys that are kept (``None`` keeps all).
     """
     infos: list[dict[str, Any]] = [{} for _ in range(num_envs)]
     wanted = None if keys is None else set(keys)
     for key, value in info.items():
-        if key.startswith("_") or (wanted is not None and key not in wanted):
+        if key[:1] == "_" or (wanted is not None and key not in wanted):
             continue
-        mask = info.get("_" + key)
-        if isinstance(value, dict):
-            values: Sequence[Any] = split_vector_info(value, num_envs)
-        elif isinstance(value, np.ndarray):
-            values = np.array(value, copy=True)
+        values: Sequence[Any]
+        if type(value) is np.ndarray:
+            if value.dtype == object:
+                values = list(value)
+            elif value.ndim == 1:
+                values = value.tolist()  # Python scalars, as in a single environment's info
+            elif num_envs == 1:
+                values = [value[0].copy()]
+            else:
+                values = list(value.copy())
+        elif isinstance(value, dict):
+            values = split_vector_info(value, num_envs)
         else:
             values = value
         if len(values) != num_envs:
@@ -85,12 +93,14 @@ def split_vector_info(
                 f"info[{key!r}] has {len(values)} entries, expected one per sub-environment "
                 f"({num_envs})"
             )
-        if mask is None or bool(np.all(mask)):
+        mask = info.get("_" + key)
+        if mask is None:
             for env_info, env_value in zip(infos, values):
                 env_info[key] = env_value
         else:
-            for index in np.flatnonzero(mask):
-                infos[index][key] = values[index]
+            for env_info, env_value, present in zip(infos, values, np.asarray(mask).tolist()):
+                if present:
+                    env_info[key] = env_value
     return infos
 
 
@@ -223,8 +233,8 @@ class VecEnvAdapter(VecEnv):
         self._episode_returns += rewards64
         self._episode_lengths += 1
         now = time.time()
-        for index, env_info in enumerate(infos):
-            env_info["TimeLimit.truncated"] = bool(truncated[index] and not terminated[index])
+        for env_info, time_limit in zip(infos, (truncated & ~terminated).tolist()):
+            env_info["TimeLimit.truncated"] = time_limit
         for index, terminal_observation in terminal_observations.items():
             env_info = infos[index]
             env_info["terminal_observation"] = terminal_observation

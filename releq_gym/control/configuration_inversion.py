@@ -1,0 +1,82 @@
+"""Proposition 8 (``configuration_inversion``): a second-order configuration change ``eps^2 B mu``.
+
+With ``u^1 = 0`` and ``u^2 = F_{sigma Q}^{-1}[w^2]``, ``w^2(t) = e^{-sigma M t} mu sin^2(t) / pi``:
+
+* ``-1/2 bar<bar b1^sigma : bar b1^sigma>^sigma(2 pi) + bar b2^sigma(2 pi) = 0`` (no velocity change);
+* ``bar{Ad_{exp(s sigma xi_re)} bar b2^sigma(s)}(2 pi) = B mu`` (the configuration moves by
+  ``eps^2 B mu`` relative to the relative equilibrium).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mechanics import MechanicalSystem
+from .signals import AnalyticSignal, TrigSeries
+from .system_data import system_data
+from .transform import F_Q_inverse
+
+Array = np.ndarray
+
+ASSUMPTIONS = ("assumption_1", "assumption_4")
+
+
+@dataclass(frozen=True)
+class ConfigurationInversion:
+    """The output of :func:`configuration_inversion` (Proposition 8).
+
+    Attributes:
+        sigma, mu: the inputs.
+        w2: ``w^2(t) = e^{-sigma M t} mu sin^2(t) / pi``.
+        u1: the zero signal; u2: ``F_{sigma Q}^{-1}[w^2]``.
+    """
+
+    sigma: float
+    mu: Array
+    w2: AnalyticSignal
+    u1: AnalyticSignal
+    u2: AnalyticSignal
+    B: Array
+
+    def control(self, eps: float) -> AnalyticSignal:
+        """``u = eps u^1 + eps^2 u^2 = eps^2 u^2``."""
+        return (eps * eps) * self.u2
+
+    def b2(self, t: Array) -> Array:
+        """``b^2(t) = B u^2(t)``, shape ``(len(t), n)``."""
+        return self.u2(np.atleast_1d(t)) @ self.B.T
+
+
+def configuration_inversion(system: MechanicalSystem, sigma: float, mu: Array) -> ConfigurationInversion:
+    """Proposition 8: ``configuration_inversion(sigma, mu) = (0, b^2)``.
+
+    Args:
+        system: a mechanical system satisfying Assumptions 1 and 4.
+        sigma: the speed along ``xi_re``.
+        mu: ``(m,)``, the desired configuration change ``B mu`` (at second order).
+
+    Returns:
+        A :class:`ConfigurationInversion`.
+
+    Raises:
+        ValueError: naming the failing assumption, or for bad ``sigma``/``mu``.
+    """
+    system.require(*ASSUMPTIONS)
+    sigma = float(sigma)
+    if not math.isfinite(sigma):
+        raise ValueError(f"sigma must be finite, got {sigma}")
+    mu = np.array(mu, dtype=float)
+    if mu.shape != (system.m,) or not np.all(np.isfinite(mu)):
+        raise ValueError(f"mu must be a finite vector of shape ({system.m},), got {mu!r}")
+    data = system_data(system)
+    m = system.m
+    # mu sin^2(t) / pi = mu (cos(0 t) - cos(2 t)) / (2 pi)
+    half = (mu / (2.0 * math.pi))[None, :]
+    series = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([half, -half]))
+    w2 = AnalyticSignal.exp_times(data.exp_M, -sigma, 0.0, series)
+    u2 = F_Q_inverse(sigma * data.Q, w2)
+    mu.setflags(write=False)
+    return ConfigurationInversion(sigma=sigma, mu=mu, w2=w2, u1=AnalyticSignal.zero(m), u2=u2, B=data.B)

@@ -1,0 +1,160 @@
+"""Definition 4 (convenient forcing frequencies) and the map ``lambda(Z)`` of Section III.
+
+Definition 4 picks, for ``r = ceil(n/m)`` and ``(i, h)``, frequencies ``alpha_ih`` so that the
+vectors ``v = int_0^{2 pi} Ad_{exp(s sigma xi_re)} b_i sin(alpha_ih s) ds`` are linearly
+independent (Remark 5: it maximises the rank of ``calA_{sigma, alpha}``), and frequencies
+``beta_ij`` distinct from them. The integrals are closed forms (``Ad_{exp(s sigma xi_re)} =
+e^{s sigma ad_{xi_re}}`` in spectral form), so no quadrature is involved.
+
+Span tolerance (Remark 6): a candidate ``v`` counts as lying in ``span(V)`` when its Euclidean
+distance from ``span(V)`` is at most ``span_tol * scale_i`` with
+``scale_i = 2 pi |b_i| max_{s in {0, pi, 2 pi}} |Ad_{exp(s sigma xi_re)}|_2``, an upper bound on the
+size of such a vector. The default ``span_tol = 1e-8`` only discards vectors that are rounding
+noise or numerically negligible: a discarded component changes the first-order drift (8) by at
+most ``eps * span_tol`` relative, far below the ``O(eps^3)`` accuracy of the primitives. Near
+``sigma = 0`` the test flips (planar body: ``alpha_21 = 1`` for ``sigma != 0``, ``0`` at
+``sigma = 0``); with this tolerance the flip happens at ``|sigma| ~ 1e-8``, where both choices
+satisfy (8) to within ``1e-8``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mechanics import MechanicalSystem
+from .system_data import system_data
+
+Array = np.ndarray
+
+DEFAULT_SPAN_TOL = 1e-8
+
+
+def lambda_of_Z(Z: Array) -> Array:
+    """``lambda(Z)`` of Section III.
+
+    ``lambda_jk = sign(Z_jk) sqrt|Z_jk|`` for ``j < k``, ``0`` for ``j = k`` and
+    ``sqrt|Z_kj| / pi`` for ``j > k``; so that ``lambda_jk lambda_kj pi = Z_jk`` for ``j < k``.
+
+    Args:
+        Z: ``(m, m)`` (only the strict upper triangle is used).
+
+    Returns:
+        ``(m, m)``.
+    """
+    Z = np.asarray(Z, dtype=float)
+    if Z.ndim != 2 or Z.shape[0] != Z.shape[1]:
+        raise ValueError(f"Z must be square, got shape {Z.shape}")
+    m = Z.shape[0]
+    out = np.zeros((m, m))
+    for j in range(m):
+        for k in range(j + 1, m):
+            root = math.sqrt(abs(float(Z[j, k])))
+            out[j, k] = math.copysign(root, Z[j, k]) if Z[j, k] != 0.0 else 0.0
+            out[k, j] = root / math.pi
+    return out
+
+
+@dataclass(frozen=True)
+class ForcingFrequencies:
+    """The output of Definition 4 at one speed ``sigma``.
+
+    Attributes:
+        sigma: the speed.
+        r: ``ceil(n / m)``.
+        n_frequencies: ``K = r m + m (m - 1) / 2``; all frequencies lie in ``{0, ..., K}``.
+        alpha: ``(m, r)`` integers ``alpha_ih`` (``0`` where the candidate was in the span).
+        beta: ``(m, m)`` integers, symmetric, zero diagonal.
+        A_matrix: ``calA_{sigma, alpha}``, ``(n, r m)``; column ``k + (h - 1) m`` (1-based) is
+            ``int_0^{2 pi} Ad_{exp(s sigma xi_re)} b_k sin(alpha_kh s) ds``.
+        Ad_sine_integrals: ``(K, n, n)``: ``int_0^{2 pi} Ad_{exp(s sigma xi_re)} sin(f s) ds`` for
+            ``f = 1..K`` (reused for the right-hand side of (5)).
+        span_tol: the tolerance of the span test (Remark 6).
+    """
+
+    sigma: float
+    r: int
+    n_frequencies: int
+    alpha: Array
+    beta: Array
+    A_matrix: Array
+    Ad_sine_integrals: Array
+    span_tol: float
+
+
+def _residual_from_span(orthonormal: list[Array], v: Array) -> Array:
+    """``v`` minus its orthogonal projection on the span of the orthonormal vectors (Gram-Schmidt,
+    applied twice for stability)."""
+    for _ in range(2):
+        for q in orthonormal:
+            v = v - (q @ v) * q
+    return v
+
+
+def forcing_frequencies(
+    system: MechanicalSystem, sigma: float, span_tol: float = DEFAULT_SPAN_TOL
+) -> ForcingFrequencies:
+    """Definition 4: the forcing frequencies ``alpha``, ``beta`` and the matrix ``calA_{sigma,alpha}``.
+
+    Args:
+        system: a mechanical system with a relative equilibrium ``xi_re``.
+        sigma: the speed along ``xi_re``.
+        span_tol: relative tolerance of the span test (Remark 6, see the module docstring).
+
+    Returns:
+        A :class:`ForcingFrequencies`.
+
+    Raises:
+        ValueError: for a non-finite ``sigma`` or a non-positive ``span_tol``.
+    """
+    sigma = float(sigma)
+    if not math.isfinite(sigma):
+        raise ValueError(f"sigma must be finite, got {sigma}")
+    if not (span_tol > 0.0 and math.isfinite(span_tol)):
+        raise ValueError(f"span_tol must be positive, got {span_tol}")
+    data = system_data(system)
+    n, m = system.n, system.m
+    r = -(-n // m)
+    K = r * m + m * (m - 1) // 2
+    two_pi = 2.0 * math.pi
+    E = data.exp_ad.trig_integral(sigma, two_pi, np.arange(1, K + 1), "sin")  # (K, n, n)
+    # max |Ad|_2 over s in {0, pi, 2 pi}, bounded by sqrt(|.|_1 |.|_inf) (cheap)
+    samples = np.abs(data.exp_ad(np.array([0.0, math.pi, two_pi]) * sigma))
+    Ad_norm = float(np.sqrt(samples.sum(axis=1).max(axis=1) * samples.sum(axis=2).max(axis=1)).max())
+    B = data.B
+    alpha = np.zeros((m, r), dtype=int)
+    A_matrix = np.zeros((n, r * m))
+    free = list(range(1, K + 1))
+    column_norms = np.sqrt((B * B).sum(axis=0))
+    orthonormal: list[Array] = []
+    for h in range(r):
+        for i in range(m):
+            if not free:
+                break
+            omega = free[0]
+            v = E[omega - 1] @ B[:, i]
+            scale = two_pi * column_norms[i] * Ad_norm
+            residual = _residual_from_span(orthonormal, v)
+            distance = math.sqrt(float(residual @ residual))
+            if distance > span_tol * scale:
+                alpha[i, h] = omega
+                A_matrix[:, i + h * m] = v
+                free.pop(0)
+                orthonormal.append(residual / distance)
+    beta = np.zeros((m, m), dtype=int)
+    remaining = iter(free)
+    for i in range(m):
+        for j in range(i + 1, m):
+            beta[i, j] = beta[j, i] = next(remaining)
+    return ForcingFrequencies(
+        sigma=sigma,
+        r=r,
+        n_frequencies=K,
+        alpha=alpha,
+        beta=beta,
+        A_matrix=A_matrix,
+        Ad_sine_integrals=E,
+        span_tol=span_tol,
+    )

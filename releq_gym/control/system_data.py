@@ -1,0 +1,85 @@
+"""Per-system constants of Sections III-IV, computed once and cached.
+
+``A_re``, ``ad_{xi_re}``, ``Q`` and ``M`` are decomposed once into spectral projectors
+(:class:`~releq_gym.control.matrix_exponential.SpectralExponential`), so that
+``e^{sigma A_re t}``, ``Ad_{exp(s sigma xi_re)} = e^{s sigma ad_{xi_re}}``, ``e^{sigma Q t}`` and
+``e^{-sigma M t}`` are closed forms at every ``sigma`` and ``t``; the symmetric products
+``<b_j : b_k>`` are tabulated.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mechanics import MechanicalSystem
+from .matrix_exponential import SpectralExponential
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class SystemData:
+    """Cached constants of one :class:`~releq_gym.mechanics.MechanicalSystem`.
+
+    Attributes:
+        B: ``[b_1 ... b_m]``.
+        A_re: ``A_re eta = -<xi_re : eta>``.
+        ad_xi_re: ``ad_{xi_re}``.
+        exp_A: spectral form of ``A_re``; ``exp_ad``: of ``ad_{xi_re}``.
+        Q, M: ``A_re B = B Q`` (Assumption 1), ``ad_{xi_re} B = B M`` (Assumption 4), or ``None``
+            when the assumption fails; ``exp_Q``, ``exp_M`` their spectral forms.
+        S: ``(m, m, n)`` with ``S[j, k] = <b_j : b_k>``.
+        Phi: ``[B, -<b_j:b_k> (j < k)]``, the matrix of Proposition 7's decomposition of ``eta``;
+            ``Phi_pinv`` its pseudoinverse.
+    """
+
+    B: Array
+    A_re: Array
+    ad_xi_re: Array
+    exp_A: SpectralExponential
+    exp_ad: SpectralExponential
+    Q: Array | None
+    M: Array | None
+    exp_Q: SpectralExponential | None
+    exp_M: SpectralExponential | None
+    S: Array
+    Phi: Array
+    Phi_pinv: Array
+
+
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def system_data(system: MechanicalSystem) -> SystemData:
+    """The cached :class:`SystemData` of ``system`` (built on first use)."""
+    data = _CACHE.get(system)
+    if data is None:
+        report = system.assumptions()
+        B = np.array(system.B)
+        m = system.m
+        Q = np.array(system.Q) if report["assumption_1"].holds else None
+        M = np.array(system.M) if report["assumption_4"].holds else None
+        S = np.array(
+            [[system.symmetric_product(B[:, j], B[:, k]) for k in range(m)] for j in range(m)]
+        )
+        pairs = [(j, k) for j in range(m) for k in range(j + 1, m)]
+        Phi = np.column_stack([B] + [-S[j, k] for j, k in pairs])
+        data = SystemData(
+            B=B,
+            A_re=np.array(system.A_re),
+            ad_xi_re=np.array(system.ad_xi_re),
+            exp_A=SpectralExponential(system.A_re),
+            exp_ad=SpectralExponential(system.ad_xi_re),
+            Q=Q,
+            M=M,
+            exp_Q=None if Q is None else SpectralExponential(Q),
+            exp_M=None if M is None else SpectralExponential(M),
+            S=S,
+            Phi=Phi,
+            Phi_pinv=np.linalg.pinv(Phi),
+        )
+        _CACHE[system] = data
+    return data

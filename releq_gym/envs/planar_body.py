@@ -1,0 +1,213 @@
+"""The planar rigid body of Example 12 (Fig. 1) as a Gymnasium environment (``ReleqPlanarBody-v0``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ..systems import planar_body
+from .base import ReleqEnv
+from .rendering import PlanarRenderer
+from .task import (
+    DEFAULT_DURATION,
+    DEFAULT_SPEED_RANGE,
+    DEFAULT_STEPS_PER_PERIOD,
+    DEFAULT_SUBSTEPS,
+    DEFAULT_XI_LIMIT,
+)
+from .vector import ReleqVectorEnv
+
+DEFAULT_MAX_FORCE = 0.5
+DEFAULT_OFFSET_LIMIT = 5.0
+
+
+class PlanarBodyEnv(ReleqEnv):
+    r"""
+    ## Description
+
+    A rigid body in the plane (Nordkvist & Bullo, Example 12 and Fig. 1) on the group SE(2). Two
+    body forces act at distance `arm` (`h`) from the centre of mass: one pushes along the body's
+    first axis, the other combines a torque and a push along the second axis, so that
+    `b1 = e2 / m` and `b2 = -h/J e1 + e3/m` in the paper's algebra coordinates
+    `xi = (omega, v1, v2)` (angular velocity, then body-fixed linear velocity). The body cannot push
+    itself directly along its second axis `xi_re = e3`: the task is to change its speed along that
+    relative equilibrium (translation at constant velocity) by oscillating the two inputs, as the
+    paper's `speed_control` does, from `initial_speed` to `target_speed`, while keeping the
+    transverse velocity, the heading error and the lateral offset from the reference line small.
+
+    The dynamics are `g_dot = g hat(xi)` and `xi_dot = -1/2 <xi : xi> + B u` with
+    `I = diag(J, m, m)`, i.e. `J omega_dot = -h u2`, `m v1_dot = m omega v2 + u1`,
+    `m v2_dot = -m omega v1 + u2`. They are integrated by a structure-preserving fourth-order
+    Runge-Kutta-Munthe-Kaas method (`releq_gym.mechanics`) with the force held over each control
+    step (zero-order hold) and `substeps` internal steps.
+
+    ## Action Space
+
+    `Box(-1, 1, (2,), float32)`. The applied body force is `u = max_force * clip(action, -1, 1)`:
+    out-of-range actions are clipped; a non-finite action raises `ValueError`.
+
+    | Num | Action | Min | Max |
+    |-----|--------|-----|-----|
+    | 0 | `u1 / max_force`, force along the body's first axis | -1 | 1 |
+    | 1 | `u2 / max_force`, the force of `b2` (torque `-h u2` and push along the second axis) | -1 | 1 |
+
+    ## Observation Space
+
+    `Box(low, high, (8,), float32)`, every component clipped into the box (`L = xi_limit`):
+
+    | Num | Observation | Min | Max |
+    |-----|-------------|-----|-----|
+    | 0 | `omega`, angular velocity | -L | L |
+    | 1 | `v1`, body velocity along the first axis | -L | L |
+    | 2 | `v2`, body velocity along the second axis | -L | L |
+    | 3 | `target_speed` of the episode | -L | L |
+    | 4 | `cos(t / 2)`, phase clock (period `4 pi`, one `change_speed` primitive) | -1 | 1 |
+    | 5 | `sin(t / 2)` | -1 | 1 |
+    | 6 | heading error in `(-pi, pi]` | -pi | pi |
+    | 7 | lateral offset from the reference line (clipped to `offset_limit`) | -offset_limit | offset_limit |
+
+    The pose error is the class of `g_ref^{-1} g` modulo `exp(s xi_re)` on the reference's side,
+    `g = g_ref exp(s e3) g_e`: the heading error is the angle of `g_ref^{-1} g` and the lateral
+    offset the signed distance of the centre of mass from the line `{g_ref exp(s e3)}`, measured
+    along `g_ref`'s first axis. This side of the quotient commutes with the left-invariant dynamics,
+    so together with `xi` it is Markov; the along-track position `s` is not observed (see
+    `releq_gym.envs.task`).
+
+    ## Rewards
+
+    Per step, with `speed` the coefficient of `xi_re` when `xi` is written in the basis
+    `{b1, b2, xi_re}` (here `v2 + J omega / (h m)`, not `v2`):
+
+    `r = -dt * (w_speed (speed - target)^2 + w_transverse |xi - speed xi_re|^2
+    + w_pose |pose_error|^2 + w_force |action|^2)`
+
+    with default weights `w_speed = 10, w_transverse = 10, w_pose = 1, w_force = 0.01`
+    (keyword `reward_weights`). The terms use the clipped (observed) quantities, so the reward is
+    bounded per step; scaling by `dt` keeps returns independent of `steps_per_period`. The four
+    terms are in `info` (`cost_speed`, `cost_transverse`, `cost_pose`, `cost_force`).
+
+    ## Starting State
+
+    `g = g_ref = I` (identity, or `options["g"]`), `xi = initial_speed * e3` (or `options["xi"]`),
+    on the relative equilibrium. `initial_speed` and `target_speed` are numbers or `(low, high)`
+    ranges sampled uniformly from `np_random` (default `(0.2, 0.4)` each). With
+    `perturbation = p > 0`, six numbers `z ~ U(-1, 1)` are drawn and `xi += p z[:3]`,
+    `g = g_ref exp(p z[3:])` (where not set by options). `reset(options=...)` accepts
+    `"initial_speed"`, `"target_speed"`, `"g"`, `"xi"`.
+
+    ## Episode End
+
+    * Truncation: at `round(duration / dt)` steps (default `64 pi` time units = 2048 steps, the
+      registered `max_episode_steps`). When changing `steps_per_period` or `duration` through
+      `gym.make`, pass `max_episode_steps=releq_gym.envs.episode_steps(duration, steps_per_period)`
+      (or `-1`), because Gymnasium's `TimeLimit` uses the registered step count otherwise and
+      ends the episode at the earlier of the two.
+    * Termination: only on divergence, a non-finite state or `|xi_i| > xi_limit` for some `i`
+      (`info["diverged"] = True`).
+
+    `info` always holds `g` (3x3), `xi`, `g_ref`, `t`, `speed`, `target_speed`, `force` (the
+    applied `u`), `transverse_velocity` (`|xi - speed xi_re|`), `pose_error` (unclipped), the four
+    cost terms and `diverged`. `controller_state()` returns the same for the latest state.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    env = gym.make("ReleqPlanarBody-v0", render_mode="rgb_array", mass=1.0, inertia=1.0, arm=1.0)
+    ```
+
+    * `mass`, `inertia`, `arm`: `m`, `J`, `h`, positive and finite (`h > 0` for Assumption 2).
+    * `steps_per_period=64`: `dt = 2 pi / steps_per_period`. `substeps=2` internal RKMK4 steps
+      per control step (`4` is the "accurate" setting: energy and momentum drift below 1e-6
+      over 1e4 steps from `|xi| <= 1`; the default keeps them below 1e-4 at twice the speed).
+    * `duration=64 pi`, `max_force=0.5`, `initial_speed=(0.2, 0.4)`, `target_speed=(0.2, 0.4)`,
+      `perturbation=0.0`, `reward_weights=None` (a mapping or 4 numbers), `xi_limit=5.0`,
+      `offset_limit=5.0`, `render_mode=None` (`"human"` or `"rgb_array"`).
+
+    The unwrapped environment exposes read-only `system`, `dt`, `max_force`, `duration`,
+    `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`.
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        mass: float = 1.0,
+        inertia: float = 1.0,
+        arm: float = 1.0,
+        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+        substeps: int = DEFAULT_SUBSTEPS,
+        duration: float = DEFAULT_DURATION,
+        max_force: float = DEFAULT_MAX_FORCE,
+        initial_speed: Any = DEFAULT_SPEED_RANGE,
+        target_speed: Any = DEFAULT_SPEED_RANGE,
+        perturbation: float = 0.0,
+        reward_weights: Any = None,
+        xi_limit: float = DEFAULT_XI_LIMIT,
+        offset_limit: float = DEFAULT_OFFSET_LIMIT,
+    ) -> None:
+        self._arm = arm
+        super().__init__(
+            planar_body(mass, inertia, arm),
+            render_mode=render_mode,
+            steps_per_period=steps_per_period,
+            substeps=substeps,
+            duration=duration,
+            max_force=max_force,
+            initial_speed=initial_speed,
+            target_speed=target_speed,
+            perturbation=perturbation,
+            reward_weights=reward_weights,
+            xi_limit=xi_limit,
+            pose_limit=(math.pi, offset_limit),
+        )
+
+    def _make_renderer(self) -> PlanarRenderer:
+        return PlanarRenderer(self.render_mode, self.metadata["render_fps"], arm=float(self._arm))
+
+
+class PlanarBodyVectorEnv(ReleqVectorEnv):
+    """``num_envs`` planar bodies in one compiled batch (the vector entry point of
+    ``ReleqPlanarBody-v0``); same keywords as :class:`PlanarBodyEnv` plus ``num_envs`` and
+    ``max_episode_steps`` (see :mod:`releq_gym.envs.vector`)."""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        mass: float = 1.0,
+        inertia: float = 1.0,
+        arm: float = 1.0,
+        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+        substeps: int = DEFAULT_SUBSTEPS,
+        duration: float = DEFAULT_DURATION,
+        max_force: float = DEFAULT_MAX_FORCE,
+        initial_speed: Any = DEFAULT_SPEED_RANGE,
+        target_speed: Any = DEFAULT_SPEED_RANGE,
+        perturbation: float = 0.0,
+        reward_weights: Any = None,
+        xi_limit: float = DEFAULT_XI_LIMIT,
+        offset_limit: float = DEFAULT_OFFSET_LIMIT,
+    ) -> None:
+        super().__init__(
+            planar_body(mass, inertia, arm),
+            num_envs,
+            max_episode_steps=max_episode_steps,
+            render_mode=render_mode,
+            steps_per_period=steps_per_period,
+            substeps=substeps,
+            duration=duration,
+            max_force=max_force,
+            initial_speed=initial_speed,
+            target_speed=target_speed,
+            perturbation=perturbation,
+            reward_weights=reward_weights,
+            xi_limit=xi_limit,
+            pose_limit=(math.pi, offset_limit),
+        )

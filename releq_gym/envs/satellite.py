@@ -1,0 +1,203 @@
+"""The satellite with two thrusters of Example 13 as a Gymnasium environment (``ReleqSatellite-v0``)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+from ..systems import satellite
+from .base import ReleqEnv
+from .rendering import SatelliteRenderer
+from .task import (
+    DEFAULT_DURATION,
+    DEFAULT_SPEED_RANGE,
+    DEFAULT_STEPS_PER_PERIOD,
+    DEFAULT_SUBSTEPS,
+    DEFAULT_XI_LIMIT,
+)
+from .vector import ReleqVectorEnv
+
+DEFAULT_MAX_FORCE = 2.0
+
+
+class SatelliteEnv(ReleqEnv):
+    r"""
+    ## Description
+
+    A rigid satellite (Nordkvist & Bullo, Example 13) on SO(3) with principal inertias
+    `(J1, J2, J3)` and two thrusters producing torques about the first two principal axes
+    (`b_i = e_i / J_i`). Spin about the unactuated third axis, `xi_re = e3`, is a relative
+    equilibrium; the task is to change the spin rate along it from `initial_speed` to
+    `target_speed` using only the two transverse torques (which is possible because
+    `<b1 : b2> = (J2 - J1)/(J1 J2 J3) e3 != 0`, Assumption 2, i.e. `J1 != J2`), keeping the
+    transverse angular velocity and the tilt of the spin axis small with little torque.
+
+    The dynamics are `R_dot = R hat(omega)` and Euler's equations
+    `I omega_dot = (I omega) x omega + f u`, integrated by a structure-preserving fourth-order
+    Runge-Kutta-Munthe-Kaas method (`releq_gym.mechanics`; `R` stays a rotation to rounding) with
+    the torque held over each control step (zero-order hold) and `substeps` internal steps.
+
+    ## Action Space
+
+    `Box(-1, 1, (2,), float32)`. The applied torque is `u = max_force * clip(action, -1, 1)`
+    about body axes 1 and 2: out-of-range actions are clipped; a non-finite action raises
+    `ValueError`.
+
+    | Num | Action | Min | Max |
+    |-----|--------|-----|-----|
+    | 0 | `u1 / max_force`, torque about the first principal axis | -1 | 1 |
+    | 1 | `u2 / max_force`, torque about the second principal axis | -1 | 1 |
+
+    ## Observation Space
+
+    `Box(low, high, (8,), float32)`, every component clipped into the box (`L = xi_limit`):
+
+    | Num | Observation | Min | Max |
+    |-----|-------------|-----|-----|
+    | 0-2 | body angular velocity `omega` | -L | L |
+    | 3 | `target_speed` of the episode | -L | L |
+    | 4 | `cos(t / 2)`, phase clock (period `4 pi`, one `change_speed` primitive) | -1 | 1 |
+    | 5 | `sin(t / 2)` | -1 | 1 |
+    | 6-7 | tilt vector of the reference spin axis in body coordinates | -pi | pi |
+
+    The tilt vector: with `a = R^T R_ref e3` (the reference spin axis seen from the body) and the
+    tilt angle `theta = atan2(|(a1, a2)|, a3)` in `[0, pi]`, it is `theta (a2, -a1) / sin(theta)`,
+    the rotation vector (third component 0) taking `a` to the body axis `e3`; its norm is the tilt
+    angle, and to first order it equals the first two components of `log(R_ref^T R)`. It is the
+    class of `R_ref^T R` modulo rotations `exp(s e3)` on the reference's side,
+    `R = R_ref exp(s e3) R_e`: these commute with the left-invariant dynamics, so together with
+    `omega` it is Markov; the spin phase `s` is not observed (see `releq_gym.envs.task`).
+
+    ## Rewards
+
+    Per step, with `speed = omega_3` (the coefficient of `xi_re` in the basis `{b1, b2, xi_re}`):
+
+    `r = -dt * (w_speed (speed - target)^2 + w_transverse |omega - speed e3|^2
+    + w_pose |tilt|^2 + w_force |action|^2)`
+
+    with default weights `w_speed = 10, w_transverse = 10, w_pose = 1, w_force = 0.01`
+    (keyword `reward_weights`). The terms use the clipped (observed) quantities, so the reward is
+    bounded per step; scaling by `dt` keeps returns independent of `steps_per_period`. The four
+    terms are in `info` (`cost_speed`, `cost_transverse`, `cost_pose`, `cost_force`).
+
+    ## Starting State
+
+    `R = R_ref = I` (or `options["g"]`), `omega = initial_speed * e3` (or `options["xi"]`), on the
+    relative equilibrium. `initial_speed` and `target_speed` are numbers or `(low, high)` ranges
+    sampled uniformly from `np_random` (default `(0.2, 0.4)` each). With `perturbation = p > 0`,
+    six numbers `z ~ U(-1, 1)` are drawn and `omega += p z[:3]`, `R = R_ref exp(p z[3:])` (where
+    not set by options). `reset(options=...)` accepts `"initial_speed"`, `"target_speed"`, `"g"`,
+    `"xi"`.
+
+    ## Episode End
+
+    * Truncation: at `round(duration / dt)` steps (default `64 pi` time units = 2048 steps, the
+      registered `max_episode_steps`). When changing `steps_per_period` or `duration` through
+      `gym.make`, pass `max_episode_steps=releq_gym.envs.episode_steps(duration, steps_per_period)`
+      (or `-1`), because Gymnasium's `TimeLimit` uses the registered step count otherwise and
+      ends the episode at the earlier of the two.
+    * Termination: only on divergence, a non-finite state or `|omega_i| > xi_limit` for some `i`
+      (`info["diverged"] = True`).
+
+    `info` always holds `g` (the rotation, 3x3), `xi`, `g_ref`, `t`, `speed`, `target_speed`,
+    `force` (the applied torque `u`), `transverse_velocity` (`|omega - speed e3|`), `pose_error`
+    (the tilt vector), the four cost terms and `diverged`. `controller_state()` returns the same
+    for the latest state.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    env = gym.make("ReleqSatellite-v0", render_mode="rgb_array", inertia=(1.0, 2.0, 3.0))
+    ```
+
+    * `inertia=(J1, J2, J3)`: positive, finite, `J1 != J2` (Assumption 2); a `ValueError` names
+      the offending parameter. The default has `J3 = J1 + J2`, where `A_re = ad_{xi_re}`.
+    * `steps_per_period=64`: `dt = 2 pi / steps_per_period`. `substeps=2` internal RKMK4 steps
+      per control step (`4` is the "accurate" setting: energy and momentum drift below 1e-6 over
+      1e4 steps from `|xi| <= 1`; the default keeps them below 1e-4 at twice the speed).
+    * `duration=64 pi`, `max_force=2.0`, `initial_speed=(0.2, 0.4)`, `target_speed=(0.2, 0.4)`,
+      `perturbation=0.0`, `reward_weights=None` (a mapping or 4 numbers), `xi_limit=5.0`,
+      `render_mode=None` (`"human"` or `"rgb_array"`).
+
+    The unwrapped environment exposes read-only `system`, `dt`, `max_force`, `duration`,
+    `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`.
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        inertia: Sequence[float] = (1.0, 2.0, 3.0),
+        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+        substeps: int = DEFAULT_SUBSTEPS,
+        duration: float = DEFAULT_DURATION,
+        max_force: float = DEFAULT_MAX_FORCE,
+        initial_speed: Any = DEFAULT_SPEED_RANGE,
+        target_speed: Any = DEFAULT_SPEED_RANGE,
+        perturbation: float = 0.0,
+        reward_weights: Any = None,
+        xi_limit: float = DEFAULT_XI_LIMIT,
+    ) -> None:
+        super().__init__(
+            satellite(inertia),
+            render_mode=render_mode,
+            steps_per_period=steps_per_period,
+            substeps=substeps,
+            duration=duration,
+            max_force=max_force,
+            initial_speed=initial_speed,
+            target_speed=target_speed,
+            perturbation=perturbation,
+            reward_weights=reward_weights,
+            xi_limit=xi_limit,
+            pose_limit=(math.pi, math.pi),
+        )
+
+    def _make_renderer(self) -> SatelliteRenderer:
+        return SatelliteRenderer(self.render_mode, self.metadata["render_fps"])
+
+
+class SatelliteVectorEnv(ReleqVectorEnv):
+    """``num_envs`` satellites in one compiled batch (the vector entry point of
+    ``ReleqSatellite-v0``); same keywords as :class:`SatelliteEnv` plus ``num_envs`` and
+    ``max_episode_steps`` (see :mod:`releq_gym.envs.vector`)."""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        inertia: Sequence[float] = (1.0, 2.0, 3.0),
+        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+        substeps: int = DEFAULT_SUBSTEPS,
+        duration: float = DEFAULT_DURATION,
+        max_force: float = DEFAULT_MAX_FORCE,
+        initial_speed: Any = DEFAULT_SPEED_RANGE,
+        target_speed: Any = DEFAULT_SPEED_RANGE,
+        perturbation: float = 0.0,
+        reward_weights: Any = None,
+        xi_limit: float = DEFAULT_XI_LIMIT,
+    ) -> None:
+        super().__init__(
+            satellite(inertia),
+            num_envs,
+            max_episode_steps=max_episode_steps,
+            render_mode=render_mode,
+            steps_per_period=steps_per_period,
+            substeps=substeps,
+            duration=duration,
+            max_force=max_force,
+            initial_speed=initial_speed,
+            target_speed=target_speed,
+            perturbation=perturbation,
+            reward_weights=reward_weights,
+            xi_limit=xi_limit,
+            pose_limit=(math.pi, math.pi),
+        )

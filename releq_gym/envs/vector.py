@@ -1,0 +1,230 @@
+"""The native batched environment: ``N`` copies of the task advanced by one compiled kernel call.
+
+Gymnasium 1.x vector API, as :class:`gymnasium.envs.classic_control.cartpole.CartPoleVectorEnv`:
+
+* ``metadata["autoreset_mode"] = AutoresetMode.NEXT_STEP``: a sub-environment that ended at step
+  ``k`` is reset by the call ``k + 1``, whose action for it is ignored; that call returns its
+  reset observation, reward 0 and both flags ``False``.
+* Its own time-limit truncation: ``gym.make_vec`` adds no ``TimeLimit`` in the
+  ``"vector_entry_point"`` mode and passes ``max_episode_steps`` to the constructor; the limit is
+  ``min(round(duration / dt), max_episode_steps)``, the same as the single environment under
+  ``gym.make``'s ``TimeLimit``.
+* Seeding as :class:`gymnasium.vector.SyncVectorEnv`: one generator per sub-environment,
+  ``reset(seed=s)`` seeds sub-environment ``i`` with ``s + i`` (a list gives one seed each);
+  ``seed=None`` keeps the generators (creating fresh ones the first time).
+* ``reset(options={"reset_mask": mask})`` resets only the sub-environments where ``mask`` is
+  True (other options are passed to each of them, as the single environment's ``reset``).
+* ``info`` holds batched arrays (leading axis ``N``) under the single environment's keys, plus
+  the ``"_key"`` boolean masks of ``SyncVectorEnv``.
+
+For the same seeds and actions every sub-environment reproduces the single environment exactly
+(same kernel, same random draws).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ..mechanics import MechanicalSystem
+from .task import (
+    COL_REWARD,
+    COL_TERMINATED,
+    COL_TRUNCATED,
+    DEFAULT_DURATION,
+    DEFAULT_SPEED_RANGE,
+    DEFAULT_STEPS_PER_PERIOD,
+    DEFAULT_SUBSTEPS,
+    DEFAULT_XI_LIMIT,
+    INFO_KEYS,
+    OBS_DIM,
+    STATE_WIDTH,
+    TaskConfig,
+    info_from_state,
+    task_reset,
+    task_step,
+)
+
+
+class ReleqVectorEnv(VectorEnv):
+    """Base class of the native vector environments (see the single environments for the task)."""
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        system: MechanicalSystem,
+        num_envs: int = 1,
+        *,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+        substeps: int = DEFAULT_SUBSTEPS,
+        duration: float = DEFAULT_DURATION,
+        max_force: float = 1.0,
+        initial_speed: Any = DEFAULT_SPEED_RANGE,
+        target_speed: Any = DEFAULT_SPEED_RANGE,
+        perturbation: float = 0.0,
+        reward_weights: Any = None,
+        xi_limit: float = DEFAULT_XI_LIMIT,
+        pose_limit: tuple[float, float] = (np.pi, np.pi),
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError(
+                "the native vector environment does not render; render a single environment "
+                "(gym.make(id, render_mode=...)) instead"
+            )
+        self.render_mode = None
+        self._config = TaskConfig(
+            system,
+            steps_per_period=steps_per_period,
+            substeps=substeps,
+            duration=duration,
+            max_force=max_force,
+            initial_speed=initial_speed,
+            target_speed=target_speed,
+            perturbation=perturbation,
+            reward_weights=reward_weights,
+            xi_limit=xi_limit,
+            pose_limit=pose_limit,
+            max_episode_steps=max_episode_steps,
+        )
+        self.num_envs = int(num_envs)
+        n = self.num_envs
+        low, high = self._config.observation_bounds()
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (system.m,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self.action_space = batch_space(self.single_action_space, n)
+        self._state = np.zeros((n, STATE_WIDTH))
+        self._state[:, 0:9] = np.eye(3).ravel()
+        self._state[:, 12:21] = np.eye(3).ravel()
+        self._obs = np.zeros((n, OBS_DIM), dtype=np.float32)
+        self._actions = np.zeros((n, system.m))
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._all = np.ones(n, dtype=np.bool_)
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._was_reset = False
+
+    # ------------------------------------------------------------------ read-only attributes
+    @property
+    def system(self) -> MechanicalSystem:
+        return self._config.system
+
+    @property
+    def dt(self) -> float:
+        return self._config.dt
+
+    @property
+    def max_force(self) -> float:
+        return self._config.max_force
+
+    @property
+    def duration(self) -> float:
+        return self._config.duration
+
+    @property
+    def max_episode_steps(self) -> int:
+        """The time limit in steps: ``min(round(duration / dt), max_episode_steps)``."""
+        return self._config.time_limit
+
+    @property
+    def config(self) -> TaskConfig:
+        return self._config
+
+    @property
+    def sub_np_random(self) -> list[np.random.Generator | None]:
+        """The per-sub-environment generators (as ``SyncVectorEnv``'s ``envs[i].np_random``)."""
+        return list(self._rngs)
+
+    def controller_state(self) -> dict[str, np.ndarray]:
+        """The latest full state of every sub-environment as batched ``info`` arrays (copies)."""
+        if not self._was_reset:
+            raise RuntimeError("call reset() before controller_state()")
+        return info_from_state(self._state, self._config.dt)
+
+    # ------------------------------------------------------------------ API
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+            super().reset(seed=int(seed))
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed as a list must have num_envs = {n} entries, got {len(seeds)}")
+        options = dict(options) if options else {}
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            mask = self._all
+        else:
+            if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_:
+                raise TypeError("options['reset_mask'] must be a numpy array of dtype bool")
+            if mask.shape != (n,):
+                raise ValueError(f"options['reset_mask'] must have shape ({n},), got {mask.shape}")
+            if not mask.any():
+                raise ValueError("options['reset_mask'] must contain at least one True value")
+            if not self._was_reset and not mask.all():
+                raise ValueError("the first reset must reset every sub-environment")
+        sub_options = options or None
+        c = self._config
+        for i in np.flatnonzero(mask).tolist():
+            if seeds[i] is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(seeds[i])
+            c.sample_reset(self._rngs[i], sub_options, self._state[i])
+        task_reset(c.code, c.params, self._state, self._obs, mask)
+        self._autoreset[mask] = False
+        self._was_reset = True
+        return self._obs.copy(), self._info(mask.copy())
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        buffer = self._actions
+        if type(actions) is not np.ndarray or actions.shape != buffer.shape:
+            actions = self._coerce_actions(actions)
+        buffer[...] = actions
+        c = self._config
+        auto = self._autoreset
+        resetting = bool(auto.any())
+        active = ~auto if resetting else self._all
+        bad = task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active)
+        if bad >= 0:
+            raise ValueError(f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}")
+        if resetting:
+            for i in np.flatnonzero(auto).tolist():
+                c.sample_reset(self._rngs[i], None, self._state[i])
+            task_reset(c.code, c.params, self._state, self._obs, auto)
+        state = self._state
+        terminated = state[:, COL_TERMINATED] != 0.0
+        truncated = state[:, COL_TRUNCATED] != 0.0
+        rewards = state[:, COL_REWARD].copy()
+        np.logical_or(terminated, truncated, out=self._autoreset)
+        return self._obs.copy(), rewards, terminated, truncated, self._info(np.ones(self.num_envs, dtype=np.bool_))
+
+    def _coerce_actions(self, actions: Any) -> np.ndarray:
+        try:
+            a = np.asarray(actions, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"actions must be numeric, got {actions!r}") from error
+        if a.shape != self._actions.shape:
+            raise ValueError(f"actions must have shape {self._actions.shape}, got {a.shape}")
+        return a
+
+    def _info(self, mask: np.ndarray) -> dict[str, Any]:
+        info: dict[str, Any] = info_from_state(self._state, self._config.dt)
+        for key in INFO_KEYS:
+            info["_" + key] = mask
+        return info
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass

@@ -69,14 +69,17 @@ def split_vector_info(
     buffers from step to step), so the per-environment values never alias the environment.
     ``keys`` restricts the top-level keys that are kept (``None`` keeps all).
     """
-    infos: list[dict[str, Any]] = [{} for _ in range(num_envs)]
     wanted = None if keys is None else set(keys)
+    names: list[str] = []
+    columns: list[Sequence[Any]] = []
+    presence: list[list[bool] | None] = []
+    masks: dict[int, list[bool] | None] = {}  # vector envs often share one mask for all keys
     for key, value in info.items():
         if key[:1] == "_" or (wanted is not None and key not in wanted):
             continue
         values: Sequence[Any]
         if type(value) is np.ndarray:
-            if value.dtype == object:
+            if value.dtype.kind == "O":
                 values = list(value)
             elif value.ndim == 1:
                 values = value.tolist()  # Python scalars, as in a single environment's info
@@ -94,14 +97,46 @@ def split_vector_info(
                 f"({num_envs})"
             )
         mask = info.get("_" + key)
-        if mask is None:
+        present: list[bool] | None = None
+        if mask is not None:
+            if id(mask) in masks:
+                present = masks[id(mask)]
+            else:
+                present = np.asarray(mask).tolist()
+                if all(present):
+                    present = None
+                masks[id(mask)] = present
+        names.append(key)
+        columns.append(values)
+        presence.append(present)
+    if not any(present is not None for present in presence):
+        # every key set for every environment: build the dicts row by row, in C loops
+        if not names:
+            return [{} for _ in range(num_envs)]
+        return [dict(zip(names, row)) for row in zip(*columns)]
+    infos: list[dict[str, Any]] = [{} for _ in range(num_envs)]
+    for key, values, present in zip(names, columns, presence):
+        if present is None:
             for env_info, env_value in zip(infos, values):
                 env_info[key] = env_value
         else:
-            for env_info, env_value, present in zip(infos, values, np.asarray(mask).tolist()):
-                if present:
+            for env_info, env_value, is_set in zip(infos, values, present):
+                if is_set:
                     env_info[key] = env_value
     return infos
+
+
+def _select(info: dict[str, Any], indices: list[int]) -> dict[str, Any]:
+    """The entries of a vector info for the given sub-environments only."""
+    selected: dict[str, Any] = {}
+    for key, value in info.items():
+        if isinstance(value, dict):
+            selected[key] = _select(value, indices)
+        elif isinstance(value, np.ndarray):
+            selected[key] = value[indices]
+        else:
+            selected[key] = [value[index] for index in indices]
+    return selected
 
 
 def _autoreset_mode(venv: VectorEnv) -> AutoresetMode:
@@ -188,64 +223,58 @@ class VecEnvAdapter(VecEnv):
             raise RuntimeError("step_wait() called without step_async()")
         actions, self._actions = self._actions, None
         observations, rewards, terminated, truncated, info = self.venv.step(actions)
+        # a copy: SB3 keeps the observations while batched envs may update buffers in place
         observations = np.array(observations, copy=True)
         rewards = np.asarray(rewards)
-        terminated = np.asarray(terminated, dtype=bool)
-        truncated = np.asarray(truncated, dtype=bool)
+        terminated = np.asarray(terminated, dtype=np.bool_)
+        truncated = np.asarray(truncated, dtype=np.bool_)
         dones = terminated | truncated
+        finished = np.flatnonzero(dones).tolist()
 
-        if self.autoreset_mode is AutoresetMode.SAME_STEP and dones.any():
-            # the vector env already reset: its info is the reset info for finished envs
-            final_info = info.get("final_info", {})
-            final_obs = info["final_obs"]
-            reset_infos = split_vector_info(
-                {k: v for k, v in info.items() if k not in ("final_info", "final_obs", "_final_info", "_final_obs")},
-                self.num_envs,
-                self.info_keys,
-            )
-            step_infos = split_vector_info(final_info, self.num_envs, self.info_keys)
-            infos = [
-                step_infos[index] if dones[index] else reset_infos[index]
-                for index in range(self.num_envs)
-            ]
-            terminal_observations = {int(i): np.array(final_obs[i], copy=True) for i in np.flatnonzero(dones)}
-            for index in terminal_observations:
-                self.reset_infos[index] = reset_infos[index]
-        else:
+        terminal_observations: list[np.ndarray] = []
+        if not finished:
             infos = split_vector_info(info, self.num_envs, self.info_keys)
-            terminal_observations = {}
-            if dones.any():
-                finished = np.flatnonzero(dones)
-                for index in finished:
-                    terminal_observations[int(index)] = observations[index].copy()
-                reset_observations, reset_info = self.venv.reset(
-                    options={"reset_mask": dones.copy()}
-                )
-                reset_observations = np.asarray(reset_observations)
-                if not self._reset_mask_checked:
-                    self._check_reset_mask(observations, reset_observations, dones)
-                observations[dones] = reset_observations[dones]
-                reset_infos = split_vector_info(reset_info, self.num_envs, self.info_keys)
-                for index in finished:
-                    self.reset_infos[index] = reset_infos[index]
+        elif self.autoreset_mode is AutoresetMode.SAME_STEP:
+            # the vector env already reset them: the top-level info of a finished env is its
+            # reset info, its step info is in final_info
+            final_obs, final_info = info["final_obs"], info.get("final_info", {})
+            info = {k: v for k, v in info.items() if k.lstrip("_") not in ("final_obs", "final_info")}
+            infos = split_vector_info(info, self.num_envs, self.info_keys)
+            step_infos = split_vector_info(_select(final_info, finished), len(finished), self.info_keys)
+            for index, step_info in zip(finished, step_infos):
+                self.reset_infos[index] = infos[index]
+                infos[index] = step_info
+                terminal_observations.append(np.array(final_obs[index], copy=True))
+        else:
+            # NEXT_STEP / DISABLED: reset the finished ones now, in the same step (SB3 semantics)
+            infos = split_vector_info(info, self.num_envs, self.info_keys)
+            terminal_observations = list(observations[finished])
+            reset_observations, reset_info = self.venv.reset(options={"reset_mask": dones.copy()})
+            reset_observations = np.asarray(reset_observations)
+            if not self._reset_mask_checked:
+                self._check_reset_mask(observations, reset_observations, dones)
+            observations[finished] = reset_observations[finished]
+            reset_infos = split_vector_info(_select(reset_info, finished), len(finished), self.info_keys)
+            for index, reset_info_i in zip(finished, reset_infos):
+                self.reset_infos[index] = reset_info_i
 
-        rewards64 = rewards.astype(np.float64, copy=False)
-        self._episode_returns += rewards64
+        self._episode_returns += rewards  # float64, summed in the same order as Monitor
         self._episode_lengths += 1
-        now = time.time()
         for env_info, time_limit in zip(infos, (truncated & ~terminated).tolist()):
             env_info["TimeLimit.truncated"] = time_limit
-        for index, terminal_observation in terminal_observations.items():
-            env_info = infos[index]
-            env_info["terminal_observation"] = terminal_observation
-            if self.monitor:
-                env_info["episode"] = {
-                    "r": round(float(self._episode_returns[index]), 6),
-                    "l": int(self._episode_lengths[index]),
-                    "t": round(now - self.t_start, 6),
-                }
-            self._episode_returns[index] = 0.0
-            self._episode_lengths[index] = 0
+        if finished:
+            now = round(time.time() - self.t_start, 6)
+            returns = self._episode_returns[finished].tolist()
+            lengths = self._episode_lengths[finished].tolist()
+            for index, terminal_observation, episode_return, length in zip(
+                finished, terminal_observations, returns, lengths
+            ):
+                env_info = infos[index]
+                env_info["terminal_observation"] = terminal_observation
+                if self.monitor:
+                    env_info["episode"] = {"r": round(episode_return, 6), "l": length, "t": now}
+            self._episode_returns[finished] = 0.0
+            self._episode_lengths[finished] = 0
         return observations, rewards.astype(np.float32), dones, infos
 
     def _check_reset_mask(
@@ -382,9 +411,15 @@ def make_vec_env(
         raise ValueError(f"n_envs must be at least 1, got {n_envs}")
     # vectorization_mode=None: make_vec picks the vector_entry_point when the id has one,
     # else "sync"; it also imports the module of a "module:Env-v0" id.
-    venv = gym.make_vec(
-        env_id, num_envs=n_envs, vectorization_mode=vectorization_mode, **env_kwargs
-    )
+    try:
+        venv = gym.make_vec(
+            env_id, num_envs=n_envs, vectorization_mode=vectorization_mode, **env_kwargs
+        )
+    except ValueError:
+        # a native batched environment that does not render: render single environments
+        if vectorization_mode is not None or env_kwargs.get("render_mode") is None:
+            raise
+        venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="sync", **env_kwargs)
     vec_env = VecEnvAdapter(venv, monitor=monitor, info_keys=info_keys)
     if seed is not None:
         vec_env.action_space.seed(seed)

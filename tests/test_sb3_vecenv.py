@@ -22,6 +22,7 @@ import releq_gym  # noqa: F401 - registers the ids
 pytest.importorskip("stable_baselines3")
 
 from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env  # noqa: E402
 from stable_baselines3.common.monitor import Monitor  # noqa: E402
 from stable_baselines3.common.vec_env import (  # noqa: E402
     DummyVecEnv,
@@ -241,8 +242,10 @@ def test_info_keys_and_split():
 
 
 def test_render_rgb_array_tiles_the_frames():
+    """The batched env does not render: make_vec_env falls back to rendering single envs."""
     adapter = make_vec_env(OUR_IDS[0], 2, seed=0, render_mode="rgb_array")
-    adapter.reset()
+    assert adapter.render_mode == "rgb_array"
+    np.testing.assert_allclose(adapter.reset(), make_vec_env(OUR_IDS[0], 2, seed=0).reset(), atol=1e-7)
     adapter.step(np.zeros((2, 2), dtype=np.float32))
     image = adapter.render()
     assert isinstance(image, np.ndarray) and image.ndim == 3 and image.shape[2] == 3
@@ -278,12 +281,17 @@ def test_subproc_vec_env_and_pickling(env_id):
     batched_clone = pickle.loads(pickle.dumps(batched))
     actions = np.full((2, *single.action_space.shape), 0.3, dtype=np.float32)
     np.testing.assert_array_equal(batched.step(actions)[0], batched_clone.step(actions)[0])
-    # SB3's SubprocVecEnv (spawn: everything crosses the process boundary pickled)
-    subproc = SubprocVecEnv(
-        [lambda: Monitor(gym.make(env_id, **SHORT)) for _ in range(2)], start_method="spawn"
+    # SB3's SubprocVecEnv, through SB3's make_vec_env (spawn: a fresh interpreter that has not
+    # imported releq_gym, hence the "module:id" form, which imports it and registers the ids)
+    subproc = sb3_make_vec_env(
+        f"releq_gym:{env_id}",
+        n_envs=2,
+        seed=seed,
+        env_kwargs=SHORT,
+        vec_env_cls=SubprocVecEnv,
+        vec_env_kwargs={"start_method": "spawn"},
     )
     try:
-        subproc.seed(seed)
         episodes = _compare(subproc, _dummy(env_id, 2, seed, **SHORT), 45, seed, exact=True)
         assert episodes == 2
     finally:

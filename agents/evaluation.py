@@ -176,8 +176,9 @@ def run_episode(
     Args:
         env: A single environment (typically from ``gym.make``), not normalised.
         agent: Any object with ``reset(obs, info)`` and ``act(obs, info)``. If it also has
-            ``episode_metrics() -> Mapping[str, float]``, those values are added with the prefix
-            ``agent_`` (e.g. MPC fallback counts).
+            ``episode_metrics()`` or an ``episode_stats`` mapping (counters since the last
+            ``reset``), their numeric values are added with the prefix ``agent_`` (e.g. the MPC
+            agent's ``n_failures`` and ``solve_seconds_mean``).
         seed: Seed passed to ``env.reset``.
         options: Options passed to ``env.reset``.
         speed_tolerance: Tolerance of ``time_to_target``.
@@ -263,9 +264,16 @@ def run_episode(
         "agent_wall_per_time_unit": agent_seconds / duration if duration > 0 else nan,
     }
     extra = getattr(agent, "episode_metrics", None)
+    if extra is None:
+        extra = getattr(agent, "episode_stats", None)
     if callable(extra):
-        for key, value in dict(extra()).items():
-            result[f"agent_{key}"] = float(value)
+        extra = extra()
+    if isinstance(extra, Mapping):
+        for key, value in extra.items():
+            if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+                value, bool
+            ):
+                result[f"agent_{key}"] = float(value)
     return result
 
 
@@ -400,8 +408,7 @@ def make_agent(
     if name == "mpc":
         from . import mpc
 
-        cls = getattr(mpc, "MPCAgent", None) or getattr(mpc, "MpcAgent")
-        return cls(env, **kwargs)
+        return mpc.MPCAgent(env, **kwargs)
     if name in SB3_ALGOS:
         if model is None:
             raise ValueError(f"agent {name!r} needs --model PATH (a run directory or model .zip)")

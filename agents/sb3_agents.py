@@ -382,19 +382,12 @@ def algo_class(algo: str) -> type:
 
 
 # ----------------------------------------------------------------------------- environments
-def _is_releq(env_id: str) -> bool:
-    import releq_gym  # noqa: F401 - registers the ids
-
-    spec = gym.registry.get(env_id)
-    entry = getattr(spec, "entry_point", "") if spec is not None else ""
-    return isinstance(entry, str) and entry.startswith("releq_gym")
-
-
 def make_train_env(env_id: str, n_envs: int, seed: int, env_kwargs: Mapping[str, Any]) -> Any:
-    """The training VecEnv: the native batched env for releq ids, SB3's otherwise.
+    """The training VecEnv: :func:`releq_gym.sb3.make_vec_env` (the native batched env for releq
+    ids, Gymnasium's ``SyncVectorEnv`` otherwise), with Monitor-style episode statistics.
 
-    Sub-environment ``rank`` is seeded ``seed + rank``; the result is wrapped in ``VecMonitor``
-    (episode returns for the logs) unless it already reports episodes.
+    Sub-environment ``rank`` is seeded ``seed + rank``. Only the keys SB3 needs are kept in the
+    per-environment infos (``info_keys=()``): training never reads the task's info.
 
     Args:
         env_id: Environment id.
@@ -405,18 +398,10 @@ def make_train_env(env_id: str, n_envs: int, seed: int, env_kwargs: Mapping[str,
     Returns:
         A ``VecEnv``.
     """
-    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
-    from stable_baselines3.common.vec_env import VecMonitor
-    from stable_baselines3.common.vec_env import is_vecenv_wrapped
+    import releq_gym  # noqa: F401 - registers the ids
+    from releq_gym.sb3 import make_vec_env
 
-    if _is_releq(env_id):
-        from releq_gym.sb3 import make_vec_env
-
-        venv = make_vec_env(env_id, n_envs, seed, **dict(env_kwargs))
-        if not is_vecenv_wrapped(venv, VecMonitor):
-            venv = VecMonitor(venv)
-        return venv
-    return sb3_make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=dict(env_kwargs))
+    return make_vec_env(env_id, n_envs, seed, info_keys=(), **dict(env_kwargs))
 
 
 def make_eval_env(env_id: str, env_kwargs: Mapping[str, Any]) -> gym.Env:

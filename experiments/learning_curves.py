@@ -1,0 +1,170 @@
+"""Learning curves of a benchmark: return and final speed error against training timesteps.
+
+For every trained agent and environment of a benchmark directory (``runs/<label>/<env>/seed_*/``)
+the periodic validation of :func:`agents.sb3_agents.train` (``evaluations.npz``: validation seeds
+``5000 + k``) is averaged over episodes per seed, then shown as the mean over seeds with a 95%
+percentile-bootstrap interval of that mean (over seeds). The scripted agent's level (mean return
+and median final speed error of its test episodes in the same benchmark) is a horizontal line.
+
+Usage::
+
+    python -m experiments.learning_curves experiments/results/standard [--out FILE.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .stats import stratified_bootstrap_ci
+
+__all__ = ["load_curves", "plot_learning_curves", "scripted_levels", "main"]
+
+
+def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+    """Validation curves per (agent label, env id), aligned on the timesteps all seeds share.
+
+    Returns:
+        ``{(label, env): {"timesteps": (T,), "returns": (S, T), "speed_errors": (S, T)}}``.
+    """
+    runs = Path(benchmark_dir) / "runs"
+    curves: dict[tuple[str, str], dict[str, np.ndarray]] = {}
+    for label_dir in sorted(p for p in runs.glob("*") if p.is_dir()):
+        for env_dir in sorted(p for p in label_dir.glob("*") if p.is_dir()):
+            per_seed = []
+            for seed_dir in sorted(env_dir.glob("seed_*")):
+                file = seed_dir / "evaluations.npz"
+                if file.is_file():
+                    data = np.load(file)
+                    per_seed.append(
+                        (
+                            data["timesteps"],
+                            data["results"].mean(axis=1),
+                            np.nanmean(data["final_speed_errors"], axis=1),
+                        )
+                    )
+            if not per_seed:
+                continue
+            common = per_seed[0][0]
+            for steps, _r, _e in per_seed[1:]:
+                common = np.intersect1d(common, steps)
+            returns = np.array([r[np.isin(s, common)] for s, r, _e in per_seed])
+            errors = np.array([e[np.isin(s, common)] for s, _r, e in per_seed])
+            curves[(label_dir.name, env_dir.name)] = {
+                "timesteps": common,
+                "returns": returns,
+                "speed_errors": errors,
+            }
+    return curves
+
+
+def scripted_levels(benchmark_dir: str | Path) -> dict[str, dict[str, float]]:
+    """Mean return and median final speed error of every scripted row, per env id.
+
+    Returns:
+        ``{env: {"label": ..., "return": ..., "speed_error": ...}}`` (first scripted label).
+    """
+    levels: dict[str, dict[str, float]] = {}
+    for file in sorted(Path(benchmark_dir).glob("runs/*/*/evaluation.json")):
+        record = json.loads(file.read_text(encoding="utf-8"))
+        if record.get("algo") != "scripted" or record["env_id"] in levels:
+            continue
+        episodes = record["episodes"]
+        levels[record["env_id"]] = {
+            "label": record["agent"],
+            "return": float(np.mean([e["return"] for e in episodes])),
+            "speed_error": float(np.median([e["final_speed_error"] for e in episodes])),
+        }
+    return levels
+
+
+def _band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    mean = values.mean(axis=0)
+    if values.shape[0] < 2:
+        return mean, mean, mean
+    low, high = [], []
+    for column in values.T:
+        ci = stratified_bootstrap_ci(column, statistic=lambda x: x.mean(axis=-1), reps=2000)
+        low.append(ci.low)
+        high.append(ci.high)
+    return mean, np.array(low), np.array(high)
+
+
+def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = None) -> Path:
+    """Plot the curves of a benchmark directory into a PNG.
+
+    Args:
+        benchmark_dir: Output directory of ``releq benchmark``.
+        out: PNG path (default ``<benchmark_dir>/learning_curves.png``).
+
+    Returns:
+        The PNG path.
+
+    Raises:
+        FileNotFoundError: If the directory holds no training runs.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    benchmark_dir = Path(benchmark_dir)
+    curves = load_curves(benchmark_dir)
+    if not curves:
+        raise FileNotFoundError(f"no training runs with evaluations.npz under {benchmark_dir}/runs")
+    levels = scripted_levels(benchmark_dir)
+    envs = sorted({env for _label, env in curves})
+    fig, axes = plt.subplots(2, len(envs), figsize=(5.5 * len(envs), 7), squeeze=False)
+    for j, env in enumerate(envs):
+        top, bottom = axes[0, j], axes[1, j]
+        for (label, env_id), data in sorted(curves.items()):
+            if env_id != env:
+                continue
+            steps = data["timesteps"]
+            n = data["returns"].shape[0]
+            for ax, values in ((top, data["returns"]), (bottom, data["speed_errors"])):
+                mean, low, high = _band(values)
+                (line,) = ax.plot(steps, mean, label=f"{label} (mean of {n} seeds, 95% CI)")
+                ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.25)
+        if env in levels:
+            level = levels[env]
+            top.axhline(level["return"], color="k", ls="--", label=f"{level['label']} (test mean)")
+            bottom.axhline(
+                level["speed_error"], color="k", ls="--", label=f"{level['label']} (test median)"
+            )
+        top.set_title(env)
+        top.set_ylabel("validation return (raw)")
+        top.set_yscale("symlog", linthresh=1.0)
+        bottom.set_ylabel("final |speed - target|")
+        bottom.set_yscale("log")
+        bottom.set_xlabel("training timesteps")
+        top.legend(fontsize=8)
+        bottom.legend(fontsize=8)
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    target = Path(out) if out is not None else benchmark_dir / "learning_curves.png"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(target)
+    return target
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m experiments.learning_curves BENCHMARK_DIR [--out PNG]``."""
+    parser = argparse.ArgumentParser(description="Plot a benchmark's learning curves.")
+    parser.add_argument("benchmark_dir")
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args(argv)
+    print(plot_learning_curves(args.benchmark_dir, args.out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,599 @@
+"""Receding-horizon nonlinear MPC (CasADi + IPOPT): the generic optimal-control baseline.
+
+The agent answers the question a control engineer asks first: how does the paper's small-amplitude
+``speed_control`` compare with a generic nonlinear optimal controller on the same task?
+
+Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalSystem`)
+    * Velocity: eq. (3), ``xi_dot = -1/2 <xi : xi> + B u = I^{-1} ad*_xi I xi + B u``, written
+      symbolically from ``system.inertia``, ``system.B`` and the group's ``ad`` (``ad`` is linear in
+      ``xi``, so ``ad(xi) = sum_i xi_i ad(e_i)`` with the numeric ``group.ad(e_i)``).
+    * Configuration (documented local reduction): the pose error ``h = g_ref^{-1} g`` as a full
+      ``3 x 3`` matrix (rotation matrix on SO(3), homogeneous matrix on SE(2)) with eq. (1),
+      ``h_dot = h hat(xi)``. The reference moves along the relative equilibrium,
+      ``g_ref(t) = g_ref(0) exp(s(t) xi_re)``, and the environment's pose error is the class of ``h``
+      modulo ``exp(s xi_re)`` on the left, so propagating ``h(0) = g_ref(0)^{-1} g(0)`` with
+      eq. (1) alone gives the right class at every time in the horizon. Entries of ``h`` are
+      integrated with RK4, which leaves the group by ``O(dt^5)`` per step: negligible over one
+      horizon, and ``h`` is re-measured at every re-plan.
+    * Transverse pose error, smooth surrogates with the same second-order term as the
+      environment's ``|pose error|^2``:
+      SO(3): ``|h^T n - n|^2 = 2 (1 - cos tilt)`` with ``n = xi_re / |xi_re|`` (the spin axis);
+      SE(2) (``xi_re`` a translation along the unit body direction ``d``):
+      ``2 (1 - cos heading) + (d_perp . p)^2`` with ``p`` the position part of ``h``.
+    * Discretisation: direct multiple shooting on a grid of ``steps_per_interval`` environment
+      control steps (piecewise-constant action per interval, a coarser grid than the environment
+      when ``steps_per_interval > 1``), each environment step integrated with ``rk4_substeps``
+      classical RK4 steps.
+
+Cost (mapping to the environment's reward)
+    The environment pays ``-dt (w_speed (speed - target)^2 + w_transverse |xi - speed xi_re|^2
+    + w_pose |pose error|^2 + w_force |action|^2)`` per step. The MPC stage cost is exactly this
+    per-step cost (the negative predicted reward) at every environment step of the horizon, with the
+    environment's weights multiplied by the ``cost.scale`` factors of the YAML (all 1 by default,
+    i.e. the MPC maximises the predicted return), plus a terminal cost equal to the state part of the
+    stage cost at the end of the horizon held for ``cost.terminal_time`` more time units (a
+    cost-to-go approximation). The action bound ``|action_i| <= 1`` is a hard box constraint.
+
+Receding horizon
+    Re-plans every ``replan_every`` environment steps from the measured ``info["xi"]``,
+    ``info["g"]``, ``info["g_ref"]``, ``info["target_speed"]`` (full-state feedback), warm-started
+    from the previous plan shifted in time. The NLP (one ``casadi.nlpsol``) is built once per agent
+    and parametrised by the measured state and the target speed.
+
+    ``u = 0`` is a stationary point of the NLP on the relative equilibrium (the speed is not
+    linearly controllable, Assumption 1), so an all-zero initial guess would stall IPOPT there. When
+    the warm start is (nearly) zero and the speed is off target, the initial guess is seeded with
+    small out-of-phase sinusoids (a Lie-bracket excitation), rolled out through the model.
+
+Failures
+    A failed solve (IPOPT status other than solved / solved to acceptable level, e.g. the CPU-time
+    or iteration limit, a non-finite result, or any exception from the solver) never crashes an
+    episode: the agent keeps executing the previous plan's next action (or zero force when there is
+    no plan left) and counts the event in :attr:`MPCAgent.stats`.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+try:  # CasADi is the optional ``mpc`` extra.
+    import casadi as ca
+except ImportError:  # pragma: no cover - exercised only without the extra
+    ca = None
+
+__all__ = ["MPCAgent", "DEFAULT_CONFIG", "load_config", "default_config_path"]
+
+#: Defaults used when ``experiments/mpc.yml`` cannot be found; the YAML documents every key.
+DEFAULT_CONFIG: dict[str, Any] = {
+    "steps_per_interval": 4,
+    "horizon": 25,
+    "rk4_substeps": 1,
+    "replan_every": 4,
+    "fallback": "previous",
+    "cost": {
+        "weights": None,
+        "scale": {"w_speed": 1.0, "w_transverse": 1.0, "w_pose": 1.0, "w_force": 1.0},
+        "terminal_time": 10.0,
+    },
+    "seed": {"amplitude": 0.3, "frequency": 1.0, "speed_error_threshold": 1e-3},
+    "solver": {
+        "tol": 1e-6,
+        "acceptable_tol": 1e-4,
+        "acceptable_iter": 5,
+        "max_iter": 100,
+        "max_cpu_time": 2.0,
+        "linear_solver": "mumps",
+        "warm_start_init_point": False,
+        "print_level": 0,
+    },
+}
+
+#: Reward weights assumed when neither the environment nor the YAML provides them.
+FALLBACK_WEIGHTS = {"w_speed": 1.0, "w_transverse": 0.1, "w_pose": 0.1, "w_force": 0.01}
+
+_SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+
+
+def default_config_path() -> Path | None:
+    """Location of ``experiments/mpc.yml`` in the installed (or source) tree, or ``None``."""
+    try:
+        from importlib.resources import files
+
+        candidate = files("experiments").joinpath("mpc.yml")
+        if candidate.is_file():
+            return Path(str(candidate))
+    except Exception:  # noqa: BLE001 - namespace packages and zips vary; fall back to the path
+        pass
+    candidate = Path(__file__).resolve().parents[1] / "experiments" / "mpc.yml"
+    return candidate if candidate.is_file() else None
+
+
+def _merge(base: dict, override: Mapping) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def load_config(config: str | Path | Mapping | None = None) -> dict[str, Any]:
+    """The MPC settings: defaults, then ``experiments/mpc.yml``, then ``config``.
+
+    Args:
+        config: ``None`` (the packaged YAML), a path to a YAML file (replaces the packaged one), or
+            a mapping of overrides applied on top of the packaged YAML (nested keys merge, e.g.
+            ``{"horizon": 40, "solver": {"max_cpu_time": 0.5}}``).
+
+    Returns:
+        The merged configuration dictionary.
+
+    Raises:
+        FileNotFoundError: for a path that does not exist.
+        ValueError: for unknown top-level keys or invalid values.
+    """
+    import yaml
+
+    merged = copy.deepcopy(DEFAULT_CONFIG)
+    if isinstance(config, (str, Path)):
+        path = Path(config)
+        if not path.is_file():
+            raise FileNotFoundError(f"MPC config {path} not found")
+        merged = _merge(merged, yaml.safe_load(path.read_text()) or {})
+    else:
+        path = default_config_path()
+        if path is not None:
+            merged = _merge(merged, yaml.safe_load(path.read_text()) or {})
+        if config is not None:
+            merged = _merge(merged, config)
+    unknown = set(merged) - set(DEFAULT_CONFIG)
+    if unknown:
+        raise ValueError(f"unknown MPC config keys {sorted(unknown)}; known: {sorted(DEFAULT_CONFIG)}")
+    for key in ("steps_per_interval", "horizon", "rk4_substeps", "replan_every"):
+        value = merged[key]
+        if not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"MPC config {key} must be a positive integer, got {value!r}")
+    if merged["replan_every"] > merged["steps_per_interval"] * merged["horizon"]:
+        raise ValueError("replan_every must not exceed the horizon (steps_per_interval * horizon)")
+    if merged["fallback"] not in ("previous", "zero"):
+        raise ValueError(f"fallback must be 'previous' or 'zero', got {merged['fallback']!r}")
+    return merged
+
+
+# ---------------------------------------------------------------------------------- the model
+def _basis_matrices(group) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    eye = np.eye(group.dim)
+    return [group.ad(e) for e in eye], [group.hat(e) for e in eye]
+
+
+def transverse_pose_cost_numeric(system, h: np.ndarray) -> float:
+    """The MPC's smooth surrogate of ``|pose error|^2`` for a pose error ``h = g_ref^{-1} g``."""
+    return float(_pose_cost(system, np.asarray(h, dtype=float), np))
+
+
+def _pose_cost(system, h, lib):  # noqa: ANN001 - works on numpy arrays and CasADi SX
+    """``2 (1 - cos tilt)`` (SO(3)) or ``2 (1 - cos heading) + lateral^2`` (SE(2)); see module doc."""
+    name = system.group.name
+    xi_re = np.asarray(system.xi_re, dtype=float)
+    if name == "SO(3)":
+        n = xi_re / np.linalg.norm(xi_re)
+        # a = h^T n, the reference spin axis seen in body coordinates
+        total = 0
+        for j in range(3):
+            a_j = sum(h[i, j] * n[i] for i in range(3))
+            total = total + (a_j - n[j]) ** 2
+        return total
+    if name == "SE(2)":
+        if abs(xi_re[0]) > 1e-12 * np.linalg.norm(xi_re):
+            raise NotImplementedError("SE(2) pose cost implemented for translational xi_re only")
+        d = xi_re[1:] / np.linalg.norm(xi_re[1:])
+        lateral = d[1] * h[0, 2] - d[0] * h[1, 2]
+        return 2.0 * (1.0 - h[0, 0]) + lateral**2
+    raise NotImplementedError(f"no transverse pose cost for group {name}")
+
+
+class _Model:
+    """Symbolic eq. (1) + (3) and the discrete multiple-shooting NLP for one system and config."""
+
+    def __init__(self, system, dt: float, max_force: float, weights: dict, config: dict) -> None:
+        self.system = system
+        self.n = system.n
+        self.m = system.m
+        self.nx = self.n + 9
+        self.dt = float(dt)
+        self.spi = int(config["steps_per_interval"])
+        self.N = int(config["horizon"])
+        self.substeps = int(config["rk4_substeps"])
+        self.weights = dict(weights)
+        self.terminal_time = float(config["cost"]["terminal_time"])
+
+        n, m = self.n, self.m
+        ad_basis, hat_basis = _basis_matrices(system.group)
+        I = ca.DM(np.asarray(system.inertia, dtype=float))
+        Iinv = ca.DM(np.asarray(system.inertia_inv, dtype=float))
+        Bf = ca.DM(np.asarray(system.B, dtype=float) * float(max_force))  # action -> xi_dot
+        # speed(xi): last coefficient of xi in the basis {b_1..b_m, xi_re}
+        speed_row = np.linalg.inv(np.asarray(system.basis, dtype=float))[-1]
+        xi_re = np.asarray(system.xi_re, dtype=float)
+
+        x = ca.SX.sym("x", self.nx)
+        a = ca.SX.sym("a", m)
+        target = ca.SX.sym("target")
+        xi = x[:n]
+        h = ca.reshape(x[n:], 3, 3)  # column-major storage of the 3x3 matrix
+        ad_xi = sum(xi[i] * ca.DM(ad_basis[i]) for i in range(n))
+        hat_xi = sum(xi[i] * ca.DM(hat_basis[i]) for i in range(n))
+        xi_dot = ca.mtimes(Iinv, ca.mtimes(ad_xi.T, ca.mtimes(I, xi))) + ca.mtimes(Bf, a)
+        h_dot = ca.mtimes(h, hat_xi)
+        f = ca.Function("f", [x, a], [ca.vertcat(xi_dot, ca.reshape(h_dot, 9, 1))])
+
+        speed = ca.dot(ca.DM(speed_row), xi)
+        transverse = xi - speed * ca.DM(xi_re)
+        hs = ca.reshape(x[n:], 3, 3)
+        pose = _pose_cost(system, hs, ca)
+        w = self.weights
+        state_cost = (
+            w["w_speed"] * (speed - target) ** 2
+            + w["w_transverse"] * ca.sumsqr(transverse)
+            + w["w_pose"] * pose
+        )
+        self.state_cost = ca.Function("l", [x, target], [state_cost])
+        self.speed_fn = ca.Function("speed", [x], [speed])
+
+        # one environment step: RK4 substeps, stage cost = per-step env cost at the step's end
+        hsub = self.dt / self.substeps
+        xk = x
+        for _ in range(self.substeps):
+            k1 = f(xk, a)
+            k2 = f(xk + 0.5 * hsub * k1, a)
+            k3 = f(xk + 0.5 * hsub * k2, a)
+            k4 = f(xk + hsub * k3, a)
+            xk = xk + (hsub / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        step_cost = self.dt * (self.state_cost(xk, target) + w["w_force"] * ca.sumsqr(a))
+        self.env_step = ca.Function("env_step", [x, a, target], [xk, step_cost])
+        # one grid interval = spi environment steps under the same action
+        xi_, cost_ = x, 0
+        for _ in range(self.spi):
+            xi_, c = self.env_step(xi_, a, target)
+            cost_ = cost_ + c
+        self.interval = ca.Function("interval", [x, a, target], [xi_, cost_])
+
+        # direct multiple shooting NLP, parameters p = (x0, target); one flat SX graph
+        N = self.N
+        X = ca.SX.sym("X", self.nx, N + 1)
+        U = ca.SX.sym("U", m, N)
+        p = ca.SX.sym("p", self.nx + 1)
+        x0, tgt = p[: self.nx], p[self.nx]
+        J = 0
+        g = [X[:, 0] - x0]
+        for k in range(N):
+            x_next, c = self.interval(X[:, k], U[:, k], tgt)
+            J = J + c
+            g.append(X[:, k + 1] - x_next)
+        J = J + self.terminal_time * self.state_cost(X[:, N], tgt)
+        wvar = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
+        self.n_w = int(wvar.shape[0])
+        self.n_g = self.nx * (N + 1)
+        self.lbx = np.concatenate([np.full(self.nx * (N + 1), -np.inf), -np.ones(m * N)])
+        self.ubx = np.concatenate([np.full(self.nx * (N + 1), np.inf), np.ones(m * N)])
+        s = config["solver"]
+        ipopt = {
+            "tol": float(s["tol"]),
+            "acceptable_tol": float(s["acceptable_tol"]),
+            "acceptable_iter": int(s["acceptable_iter"]),
+            "max_iter": int(s["max_iter"]),
+            "max_cpu_time": float(s["max_cpu_time"]),
+            "linear_solver": str(s["linear_solver"]),
+            "print_level": int(s["print_level"]),
+            "sb": "yes",
+        }
+        if s.get("warm_start_init_point"):
+            ipopt.update({"warm_start_init_point": "yes", "mu_init": 1e-4})
+        opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        self.solver = ca.nlpsol(
+            "releq_mpc", "ipopt", {"x": wvar, "p": p, "f": J, "g": ca.vertcat(*g)}, opts
+        )
+
+    def pack(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """``(N+1, nx)``, ``(N, m)`` -> decision vector (column-major ``X`` then ``U``)."""
+        return np.concatenate([X.reshape(-1), U.reshape(-1)])
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Decision vector -> ``X (N+1, nx)``, ``U (N, m)``."""
+        k = self.nx * (self.N + 1)
+        return w[:k].reshape(self.N + 1, self.nx), w[k:].reshape(self.N, self.m)
+
+    def rollout(self, x0: np.ndarray, U: np.ndarray, target: float) -> np.ndarray:
+        """States at the grid nodes under the plan ``U`` (used to build consistent guesses)."""
+        X = np.empty((self.N + 1, self.nx))
+        X[0] = x0
+        for k in range(self.N):
+            X[k + 1] = np.asarray(self.interval(X[k], U[k], target)[0]).ravel()
+        return X
+
+
+# ---------------------------------------------------------------------------------- the agent
+class MPCAgent:
+    """Receding-horizon nonlinear MPC for the releq environments (see the module docstring).
+
+    Args:
+        env: a ``ReleqPlanarBody-v0`` / ``ReleqSatellite-v0`` environment (wrapped or not); the
+            agent reads ``env.unwrapped.system``, ``dt``, ``max_force`` and, when present,
+            ``reward_weights``.
+        config: ``None`` (``experiments/mpc.yml``), a YAML path, or a mapping of overrides.
+
+    Attributes:
+        config: the merged settings.
+        weights: the cost weights actually used (environment weights times ``cost.scale``).
+        stats: cumulative counters since construction (see :meth:`stats`).
+        plan: the current plan of actions, ``(horizon, m)`` on the grid, or ``None``.
+
+    Raises:
+        ImportError: when CasADi is not installed (``pip install "releq_gym[mpc]"``).
+    """
+
+    name = "mpc"
+
+    def __init__(self, env, config: str | Path | Mapping | None = None) -> None:
+        if ca is None:
+            raise ImportError('MPCAgent needs CasADi: pip install "releq_gym[mpc]" (casadi>=3.6)')
+        base = getattr(env, "unwrapped", env)
+        self.env = env
+        self.system = base.system
+        self.dt = float(base.dt)
+        self.max_force = float(base.max_force)
+        self.config = load_config(config)
+        self.weights = self._resolve_weights(base)
+        self._model = _Model(self.system, self.dt, self.max_force, self.weights, self.config)
+        self.spi = self._model.spi
+        self.horizon = self._model.N
+        self.replan_every = int(self.config["replan_every"])
+        self._speed_row = np.linalg.inv(np.asarray(self.system.basis, dtype=float))[-1]
+        self._total = self._zero_counters()
+        self._episode = self._zero_counters()
+        self._reset_plan()
+
+    # ------------------------------------------------------------------ configuration
+    def _resolve_weights(self, base) -> dict[str, float]:
+        cost = self.config["cost"]
+        weights = dict(FALLBACK_WEIGHTS)
+        source = cost.get("weights")
+        if source is None:
+            source = getattr(base, "reward_weights", None)
+        if source is not None:
+            if not isinstance(source, Mapping):
+                source = {k: getattr(source, k) for k in FALLBACK_WEIGHTS if hasattr(source, k)}
+            for key in FALLBACK_WEIGHTS:
+                if key in source:
+                    weights[key] = float(source[key])
+                elif key.removeprefix("w_") in source:
+                    weights[key] = float(source[key.removeprefix("w_")])
+        scale = cost.get("scale") or {}
+        for key in weights:
+            weights[key] *= float(scale.get(key, 1.0))
+            if not math.isfinite(weights[key]) or weights[key] < 0:
+                raise ValueError(f"cost weight {key} must be finite and >= 0, got {weights[key]}")
+        return weights
+
+    # ------------------------------------------------------------------ counters
+    @staticmethod
+    def _zero_counters() -> dict[str, Any]:
+        return {
+            "n_steps": 0,
+            "n_solves": 0,
+            "n_failures": 0,
+            "n_fallbacks": 0,
+            "n_zero_fallbacks": 0,
+            "n_fallback_steps": 0,
+            "n_seeded": 0,
+            "solve_seconds_total": 0.0,
+            "solve_seconds_max": 0.0,
+            "iterations_total": 0,
+            "last_status": None,
+        }
+
+    @staticmethod
+    def _summary(c: dict[str, Any]) -> dict[str, Any]:
+        out = dict(c)
+        n = max(c["n_solves"], 1)
+        out["solve_seconds_mean"] = c["solve_seconds_total"] / n if c["n_solves"] else 0.0
+        out["iterations_mean"] = c["iterations_total"] / n if c["n_solves"] else 0.0
+        return out
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Cumulative counters since construction.
+
+        Keys: ``n_steps`` (actions returned), ``n_solves`` (NLP solves attempted = re-plans),
+        ``n_failures`` (solves that failed: status, exception or non-finite result),
+        ``n_fallbacks`` (re-plans that fell back; equals ``n_failures``), ``n_zero_fallbacks``
+        (fallbacks with no previous plan left, so zero force), ``n_fallback_steps`` (actions taken
+        from a stale plan or zero after a failure), ``n_seeded`` (solves whose initial guess was
+        seeded with the excitation), ``solve_seconds_total/mean/max`` (wall seconds per re-plan),
+        ``iterations_total/mean`` (IPOPT iterations), ``last_status`` (IPOPT return status).
+        """
+        return self._summary(self._total)
+
+    @property
+    def episode_stats(self) -> dict[str, Any]:
+        """The same counters as :attr:`stats`, since the last :meth:`reset`."""
+        return self._summary(self._episode)
+
+    def reset_stats(self) -> None:
+        """Zero the cumulative counters."""
+        self._total = self._zero_counters()
+
+    # ------------------------------------------------------------------ agent interface
+    def _reset_plan(self) -> None:
+        self.plan: np.ndarray | None = None
+        self._w: np.ndarray | None = None  # last primal solution (for warm starts)
+        self._lam_g: np.ndarray | None = None
+        self._lam_x: np.ndarray | None = None
+        self._step = 0  # environment steps since reset
+        self._plan_start = 0  # step at which self.plan[0] applies
+        self._next_replan = 0
+        self._fallback_mode = False
+
+    def reset(self, obs=None, info: Mapping | None = None) -> None:  # noqa: ANN001
+        """Start an episode: drop the plan and the warm start, zero :attr:`episode_stats`."""
+        self._reset_plan()
+        self._episode = self._zero_counters()
+
+    def act(self, obs, info: Mapping) -> np.ndarray:  # noqa: ANN001
+        """The action for the current step, re-planning every ``replan_every`` steps.
+
+        Args:
+            obs: the observation (unused: the MPC uses full-state feedback from ``info``).
+            info: the environment's info with ``xi``, ``g``, ``g_ref`` and ``target_speed``.
+
+        Returns:
+            ``float32`` action of shape ``(m,)`` in ``[-1, 1]``.
+        """
+        if info is None:
+            raise ValueError("MPCAgent needs the environment's info dict (full-state feedback)")
+        if self._step >= self._next_replan:
+            self._replan(info)
+            self._next_replan = self._step + self.replan_every
+        action = self._planned_action(self._step)
+        if self._fallback_mode:
+            self._count("n_fallback_steps")
+        self._step += 1
+        self._count("n_steps")
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    __call__ = act
+
+    # ------------------------------------------------------------------ internals
+    def _count(self, key: str, value: float = 1) -> None:
+        self._total[key] += value
+        self._episode[key] += value
+
+    def _planned_action(self, step: int) -> np.ndarray:
+        if self.plan is None:
+            return np.zeros(self.system.m)
+        k = (step - self._plan_start) // self.spi
+        if 0 <= k < self.horizon:
+            return self.plan[k]
+        return np.zeros(self.system.m)
+
+    def measured_state(self, info: Mapping) -> tuple[np.ndarray, float]:
+        """``(x0, target)``: ``x0 = (xi, vec(g_ref^{-1} g))`` (column-major) from ``info``."""
+        xi = np.asarray(info["xi"], dtype=float).reshape(-1)
+        g = np.asarray(info["g"], dtype=float)
+        g_ref = np.asarray(info.get("g_ref", np.eye(3)), dtype=float)
+        h = self.system.group.inverse(g_ref) @ g
+        return np.concatenate([xi, h.reshape(-1, order="F")]), float(info["target_speed"])
+
+    def _initial_guess(self, x0: np.ndarray, target: float) -> tuple[np.ndarray, bool]:
+        model = self._model
+        N, m = model.N, model.m
+        shift = 0
+        U = np.zeros((N, m))
+        X = None
+        if self._w is not None:
+            Xp, Up = model.unpack(self._w)
+            shift = max(0, (self._step - self._plan_start) // self.spi)
+            if shift < N:
+                U[: N - shift] = Up[shift:]
+                U[N - shift :] = Up[-1]
+                X = np.vstack([Xp[shift:], np.repeat(Xp[-1:], shift, axis=0)])
+        seeded = False
+        seed = self.config["seed"]
+        speed_error = abs(float(self._speed_row @ x0[: model.n]) - target)
+        if np.abs(U).max() < 1e-3 and speed_error > float(seed["speed_error_threshold"]):
+            t = (np.arange(N) + 0.5) * self.spi * self.dt * float(seed["frequency"])
+            amp = float(seed["amplitude"])
+            phases = np.arange(m) * (np.pi / 2.0)
+            U = amp * np.sin(t[:, None] + phases[None, :])
+            X = None
+            seeded = True
+        if X is None:
+            X = model.rollout(x0, U, target)
+        else:
+            X = X.copy()
+            X[0] = x0
+        return model.pack(X, U), seeded
+
+    def _replan(self, info: Mapping) -> None:
+        model = self._model
+        x0, target = self.measured_state(info)
+        if not (np.all(np.isfinite(x0)) and math.isfinite(target)):
+            self._fail("non-finite measurement")
+            return
+        w0, seeded = self._initial_guess(x0, target)
+        if seeded:
+            self._count("n_seeded")
+        args = {
+            "x0": w0,
+            "p": np.concatenate([x0, [target]]),
+            "lbx": model.lbx,
+            "ubx": model.ubx,
+            "lbg": 0.0,
+            "ubg": 0.0,
+        }
+        if self.config["solver"].get("warm_start_init_point") and self._lam_g is not None:
+            args["lam_g0"] = self._lam_g
+            args["lam_x0"] = self._lam_x
+        start = time.perf_counter()
+        try:
+            result = self._solve(args)
+            status = str(model.solver.stats().get("return_status", "unknown"))
+            iterations = int(model.solver.stats().get("iter_count", 0))
+        except Exception as error:  # noqa: BLE001 - a solver error must never end an episode
+            result, status, iterations = None, f"exception: {type(error).__name__}: {error}", 0
+        elapsed = time.perf_counter() - start
+        self._count("n_solves")
+        self._count("solve_seconds_total", elapsed)
+        self._count("iterations_total", iterations)
+        for counters in (self._total, self._episode):
+            counters["solve_seconds_max"] = max(counters["solve_seconds_max"], elapsed)
+            counters["last_status"] = status
+        w = None if result is None else np.asarray(result["x"], dtype=float).ravel()
+        if status not in _SUCCESS or w is None or not np.all(np.isfinite(w)):
+            self._fail(status)
+            return
+        self._w = w
+        self._lam_g = np.asarray(result["lam_g"], dtype=float).ravel()
+        self._lam_x = np.asarray(result["lam_x"], dtype=float).ravel()
+        self.plan = np.clip(model.unpack(w)[1], -1.0, 1.0)
+        self._plan_start = self._step
+        self._fallback_mode = False
+
+    def _solve(self, args: dict) -> dict:
+        """One IPOPT call (a separate method so tests can inject failures)."""
+        return self._model.solver(**args)
+
+    def _fail(self, status: str) -> None:
+        self._count("n_failures")
+        self._count("n_fallbacks")
+        self._fallback_mode = True
+        for counters in (self._total, self._episode):
+            counters["last_status"] = status
+        if self.config["fallback"] == "zero":
+            self.plan = None
+        k = (self._step - self._plan_start) // self.spi
+        if self.plan is None or k >= self.horizon:
+            self._count("n_zero_fallbacks")
+
+    # ------------------------------------------------------------------ diagnostics
+    def predicted_trajectory(self) -> dict[str, np.ndarray] | None:
+        """The last successful plan: grid times, states ``X`` and actions ``U`` (or ``None``)."""
+        if self._w is None:
+            return None
+        X, U = self._model.unpack(self._w)
+        t = np.arange(self.horizon + 1) * self.spi * self.dt
+        return {"t": t, "X": X, "U": U, "speed": X[:, : self.system.n] @ self._speed_row}
+
+    def __repr__(self) -> str:
+        return (
+            f"MPCAgent(system={self.system.name}, horizon={self.horizon}x{self.spi} steps "
+            f"= {self.horizon * self.spi * self.dt:.2f} time units, replan_every={self.replan_every})"
+        )

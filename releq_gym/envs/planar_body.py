@@ -21,6 +21,16 @@ DEFAULT_MAX_FORCE = 0.5
 DEFAULT_OFFSET_LIMIT = 5.0
 
 
+def _offset_limit(value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = math.nan
+    if not (math.isfinite(x) and x > 0.0):
+        raise ValueError(f"offset_limit must be a positive finite number, got {value!r}")
+    return x
+
+
 class PlanarBodyEnv(ReleqEnv):
     r"""
     ## Description
@@ -163,7 +173,7 @@ class PlanarBodyEnv(ReleqEnv):
             perturbation=perturbation,
             reward_weights=reward_weights,
             xi_limit=xi_limit,
-            pose_limit=(math.pi, offset_limit),
+            pose_limit=(math.pi, _offset_limit(offset_limit)),
         )
 
     def _make_renderer(self) -> PlanarRenderer:
@@ -209,5 +219,5 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
             perturbation=perturbation,
             reward_weights=reward_weights,
             xi_limit=xi_limit,
-            pose_limit=(math.pi, offset_limit),
+            pose_limit=(math.pi, _offset_limit(offset_limit)),
         )

@@ -106,31 +106,45 @@ def Ad_inv_T_into(code, E, f, out):
         out[2] = s * f[1] + c * f[2]
 
 
+# Below this squared angle the exponential's coefficients come from their Taylor polynomials in
+# t^2 (7 terms, truncation error < 1e-19 relative, i.e. exact to rounding): no sqrt, sin or cos.
+# Every RKMK stage of a control step at |xi| < 6 takes this branch, which makes a substep about
+# twice as fast as with libm calls.
+_SERIES_T2 = 0.09
+
+
+@nb.njit(**_JIT, inline="always")
+def _sinc_coefficients(t2):
+    """``(sin t / t, (1 - cos t) / t^2)`` as functions of ``t2 = t^2``."""
+    if t2 < _SERIES_T2:
+        a = 1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (
+            1.0 / 362880.0 + t2 * (-1.0 / 39916800.0 + t2 * (1.0 / 6227020800.0))))))
+        b = 0.5 + t2 * (-1.0 / 24.0 + t2 * (1.0 / 720.0 + t2 * (-1.0 / 40320.0 + t2 * (
+            1.0 / 3628800.0 + t2 * (-1.0 / 479001600.0 + t2 * (1.0 / 87178291200.0))))))
+        return a, b
+    t = math.sqrt(t2)
+    return math.sin(t) / t, (1.0 - math.cos(t)) / t2
+
+
 @nb.njit(**_JIT, inline="always")
 def _exp_t(code, w0, w1, w2):
     """exp as a 9-tuple (row-major); scalar twin of :func:`exp_into` (kept in registers)."""
     if code == 0:
-        t2 = w0 * w0 + w1 * w1 + w2 * w2
-        if t2 < _SMALL * _SMALL:
-            a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
-            b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
-        else:
-            t = math.sqrt(t2)
-            a = math.sin(t) / t
-            b = (1.0 - math.cos(t)) / t2
+        a, b = _sinc_coefficients(w0 * w0 + w1 * w1 + w2 * w2)
         return (
             1.0 - b * (w1 * w1 + w2 * w2), -a * w2 + b * w0 * w1, a * w1 + b * w0 * w2,
             a * w2 + b * w0 * w1, 1.0 - b * (w0 * w0 + w2 * w2), -a * w0 + b * w1 * w2,
             -a * w1 + b * w0 * w2, a * w0 + b * w1 * w2, 1.0 - b * (w0 * w0 + w1 * w1),
         )
-    if abs(w0) < _SMALL:
-        t2 = w0 * w0
-        s = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
-        c = w0 / 2.0 - w0 * t2 / 24.0 + w0 * t2 * t2 / 720.0
+    t2 = w0 * w0
+    if t2 < _SERIES_T2:
+        s, b = _sinc_coefficients(t2)
+        c = w0 * b
+        ct, st = 1.0 - t2 * b, w0 * s
     else:
         s = math.sin(w0) / w0
         c = (1.0 - math.cos(w0)) / w0
-    ct, st = math.cos(w0), math.sin(w0)
+        ct, st = math.cos(w0), math.sin(w0)
     return (ct, -st, s * w1 - c * w2, st, ct, c * w1 + s * w2, 0.0, 0.0, 1.0)
 
 

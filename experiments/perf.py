@@ -316,7 +316,8 @@ def _ppo_env(name: str, settings: Settings) -> Any:
     if how == "dummy" or name == PPO_REFERENCE:
         from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
-        return sb3_make_vec_env(env_id, n_envs=settings.ppo_envs, seed=0)
+        # render_mode=None: SB3 defaults to "rgb_array", which may cost per step
+        return sb3_make_vec_env(env_id, n_envs=settings.ppo_envs, seed=0, env_kwargs={"render_mode": None})
     from releq_gym.sb3 import make_vec_env
 
     return make_vec_env(env_id, settings.ppo_envs, seed=0)

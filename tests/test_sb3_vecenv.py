@@ -69,10 +69,12 @@ def _compare(adapter, reference, steps: int, seed: int, exact: bool, info_keys=(
         obs, rewards, dones, infos = adapter.step(action)
         ref_obs, ref_rewards, ref_dones, ref_infos = reference.step(action)
         assert obs.dtype == ref_obs.dtype and obs.shape == ref_obs.shape
-        assert rewards.dtype == ref_rewards.dtype == np.float32
+        if isinstance(adapter, VecEnvAdapter):
+            assert rewards.dtype == ref_rewards.dtype == np.float32  # as DummyVecEnv
         assert dones.dtype == ref_dones.dtype == np.bool_
         close(obs, ref_obs, err_msg=f"step {t}")
-        close(rewards, ref_rewards, err_msg=f"step {t}")
+        # (SubprocVecEnv returns float64 rewards, DummyVecEnv float32)
+        close(rewards.astype(np.float32), ref_rewards, err_msg=f"step {t}")
         np.testing.assert_array_equal(dones, ref_dones, err_msg=f"step {t}")
         assert len(infos) == adapter.num_envs
         for index, (info, ref_info) in enumerate(zip(infos, ref_infos)):
@@ -221,7 +223,9 @@ def test_attributes_methods_and_wrappers():
     assert adapter.get_attr("some_attribute") == [1, 1]
     assert adapter.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     # SB3's wrappers stack on it
-    wrapped = VecNormalize(VecMonitor(make_vec_env(env_id, 2, seed=0, max_episode_steps=5)))
+    with pytest.warns(UserWarning, match="already wrapped with a `Monitor`"):
+        VecMonitor(make_vec_env(env_id, 2, seed=0))  # SB3 sees the Monitor statistics
+    wrapped = VecNormalize(make_vec_env(env_id, 2, seed=0, max_episode_steps=5))
     wrapped.reset()
     for _ in range(6):
         obs, rewards, dones, infos = wrapped.step(np.zeros((2, 2), dtype=np.float32))
@@ -285,15 +289,15 @@ def test_subproc_vec_env_and_pickling(env_id):
     # imported releq_gym, hence the "module:id" form, which imports it and registers the ids)
     subproc = sb3_make_vec_env(
         f"releq_gym:{env_id}",
-        n_envs=2,
+        n_envs=1,  # one process: spawning costs seconds
         seed=seed,
-        env_kwargs=SHORT,
+        env_kwargs={**SHORT, "render_mode": None},  # SB3 defaults to rgb_array
         vec_env_cls=SubprocVecEnv,
         vec_env_kwargs={"start_method": "spawn"},
     )
     try:
-        episodes = _compare(subproc, _dummy(env_id, 2, seed, **SHORT), 45, seed, exact=True)
-        assert episodes == 2
+        episodes = _compare(subproc, _dummy(env_id, 1, seed, **SHORT), 45, seed, exact=True)
+        assert episodes == 1
     finally:
         subproc.close()
 

@@ -596,6 +596,7 @@ class TrainingRun:
         self.algo = algo
         self.ckpt_dir = out_dir / "checkpoints"
         self.eval_env: gym.Env | None = None
+        self.on_validation: Callable[[int, float], None] | None = None
         self.best_return = -math.inf
         self.evaluations: dict[str, list[Any]] = {
             "timesteps": [],
@@ -644,6 +645,8 @@ class TrainingRun:
             _save_model(model, self.out_dir / "best_model.zip")
             if normalizer is not None:
                 _save_pickle(normalizer, self.out_dir / "best_vecnormalize.pkl")
+        if self.on_validation is not None:
+            self.on_validation(int(model.num_timesteps), mean_return)
         return mean_return
 
     # -- checkpoints
@@ -737,6 +740,7 @@ def train(
     verbose: int = 0,
     threads: int = 1,
     extra_callbacks: Sequence[Any] = (),
+    on_validation: Callable[[int, float], None] | None = None,
     log: Callable[[str], None] | None = None,
 ) -> TrainResult:
     """Train an SB3 agent with zoo hyperparameters into a run directory.
@@ -758,6 +762,8 @@ def train(
         verbose: SB3 verbosity.
         threads: ``torch.set_num_threads``.
         extra_callbacks: More SB3 callbacks (e.g. a time limit).
+        on_validation: Called as ``on_validation(timesteps, mean_return)`` after each validation
+            (e.g. to report to an Optuna trial; raising stops training).
         log: Message sink (default: silent).
 
     Returns:
@@ -789,6 +795,7 @@ def train(
     torch.set_num_threads(max(1, threads))
 
     run = TrainingRun(out, env_id, all_env_kwargs, algo)
+    run.on_validation = on_validation
     identity = {
         "algo": algo,
         "env_id": env_id,

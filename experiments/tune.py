@@ -1,0 +1,248 @@
+"""Optuna hyperparameter search for PPO on the releq tasks, in rl-baselines3-zoo style.
+
+As the zoo's ``--optimize``: a TPE sampler over the zoo's PPO search space (narrowed where the
+task demands, see :func:`sample_ppo_params`), a median pruner on intermediate validation returns,
+each trial a short training run of :func:`agents.sb3_agents.train` scored by the mean **raw**
+return of its last validation (validation seeds ``5000 + k``, never the test seeds). The study is
+stored in SQLite so that it can be resumed and inspected, and every trial is written to a CSV.
+
+Usage::
+
+    python -m experiments.tune --env ReleqSatellite-v0 --trials 12 --timesteps 60000 \\
+        --out experiments/results/tune
+
+Budget actually used for ``experiments/hyperparams/ppo.yml``: see
+``experiments/results/tune/README.md`` (written by :func:`write_report`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import shutil
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["sample_ppo_params", "objective", "run_study", "write_report", "main"]
+
+
+def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
+    """The zoo's PPO search space, as a zoo-format hyperparameter entry.
+
+    Narrowed for long, slow episodes: gamma from 0.99 up (horizons of 100 to 2000 steps), rollouts
+    of at least 256 steps per env, and a small initial action noise (``log_std_init`` in
+    [-3, -0.5]) because a constant force bias is integrated over the whole episode.
+
+    Args:
+        trial: An ``optuna.Trial``.
+        n_envs: Training environments.
+
+    Returns:
+        A hyperparameter entry for :func:`agents.sb3_agents.train`.
+    """
+    n_steps = trial.suggest_categorical("n_steps", [256, 512, 1024, 2048])
+    batch_size = trial.suggest_categorical("batch_size", [64, 128, 256, 512])
+    gamma = trial.suggest_categorical("gamma", [0.99, 0.995, 0.999, 0.9995])
+    learning_rate = trial.suggest_float("learning_rate", 1e-5, 2e-3, log=True)
+    ent_coef = trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True)
+    clip_range = trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3])
+    n_epochs = trial.suggest_categorical("n_epochs", [5, 10, 20])
+    gae_lambda = trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98, 0.99])
+    log_std_init = trial.suggest_float("log_std_init", -3.0, -0.5)
+    net_arch = trial.suggest_categorical("net_arch", ["small", "medium"])
+    norm_reward = trial.suggest_categorical("norm_reward", [True, False])
+    layers = {"small": "[64, 64]", "medium": "[128, 128]"}[net_arch]
+    if batch_size > n_steps * n_envs:
+        batch_size = n_steps * n_envs
+    return {
+        "policy": "MlpPolicy",
+        "n_envs": n_envs,
+        "normalize": f"dict(norm_obs=True, norm_reward={norm_reward})",
+        "n_steps": n_steps,
+        "batch_size": batch_size,
+        "gamma": gamma,
+        "learning_rate": learning_rate,
+        "ent_coef": ent_coef,
+        "clip_range": clip_range,
+        "n_epochs": n_epochs,
+        "gae_lambda": gae_lambda,
+        "max_grad_norm": 0.5,
+        "policy_kwargs": f"dict(log_std_init={log_std_init:.4f}, net_arch=dict(pi={layers}, vf={layers}))",
+    }
+
+
+def objective(
+    trial: Any,
+    env_id: str,
+    timesteps: int,
+    n_evaluations: int,
+    eval_episodes: int,
+    seed: int,
+    work_dir: Path,
+) -> float:
+    """Train one trial and return its last mean validation return (pruned on the way)."""
+    import optuna
+
+    from agents.sb3_agents import train
+
+    hyperparams = sample_ppo_params(trial)
+    trial.set_user_attr("hyperparams", hyperparams)
+    eval_freq = max(1, timesteps // n_evaluations)
+    step = {"i": 0}
+    last = {"value": float("nan")}
+
+    def report(steps: int, mean_return: float) -> None:
+        last["value"] = mean_return
+        if steps == 0:
+            return
+        step["i"] += 1
+        trial.report(mean_return, step["i"])
+        if trial.should_prune():
+            raise optuna.TrialPruned()
+
+    out = Path(tempfile.mkdtemp(prefix=f"trial{trial.number}_", dir=work_dir))
+    try:
+        train(
+            "ppo",
+            env_id,
+            out,
+            timesteps=timesteps,
+            seed=seed,
+            hyperparams=hyperparams,
+            eval_freq=eval_freq,
+            eval_episodes=eval_episodes,
+            checkpoint_freq=0,
+            on_validation=report,
+        )
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    return last["value"]
+
+
+def run_study(
+    env_id: str,
+    trials: int,
+    timesteps: int,
+    out: str | Path,
+    n_evaluations: int = 4,
+    eval_episodes: int = 3,
+    seed: int = 0,
+    timeout: float | None = None,
+) -> Any:
+    """Run (or resume) the study ``ppo_<env_id>`` stored in ``out/study.db``."""
+    import optuna
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    work = out / "work"
+    work.mkdir(exist_ok=True)
+    study = optuna.create_study(
+        study_name=f"ppo_{env_id}",
+        storage=f"sqlite:///{out / 'study.db'}",
+        load_if_exists=True,
+        direction="maximize",
+        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(5, trials)),
+        pruner=optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=1),
+    )
+    start = time.perf_counter()
+    study.optimize(
+        lambda trial: objective(trial, env_id, timesteps, n_evaluations, eval_episodes, seed, work),
+        n_trials=trials,
+        timeout=timeout,
+        catch=(ValueError, RuntimeError),
+    )
+    study.set_user_attr(
+        f"session_{int(time.time())}",
+        {"trials": trials, "timesteps": timesteps, "seconds": time.perf_counter() - start},
+    )
+    shutil.rmtree(work, ignore_errors=True)
+    write_report(study, out, env_id, timesteps, n_evaluations, eval_episodes)
+    return study
+
+
+def write_report(
+    study: Any, out: Path, env_id: str, timesteps: int, n_evaluations: int, eval_episodes: int
+) -> None:
+    """Write ``trials_<env>.csv``, ``best_<env>.yml`` and append to ``README.md`` in ``out``."""
+    import yaml
+
+    from agents.sb3_agents import atomic_write_text, environment_info
+
+    rows = []
+    for t in study.trials:
+        rows.append(
+            {
+                "number": t.number,
+                "state": t.state.name,
+                "value": t.value,
+                "seconds": t.duration.total_seconds() if t.duration else None,
+                **t.params,
+            }
+        )
+    keys: list[str] = []
+    for row in rows:
+        keys += [k for k in row if k not in keys]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=keys, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out / f"trials_{env_id}.csv", buffer.getvalue())
+    complete = [t for t in study.trials if t.state.name == "COMPLETE"]
+    seconds = sum(t.duration.total_seconds() for t in study.trials if t.duration)
+    summary = {
+        "env_id": env_id,
+        "trials": len(study.trials),
+        "complete": len(complete),
+        "pruned": sum(t.state.name == "PRUNED" for t in study.trials),
+        "timesteps_per_trial": timesteps,
+        "validations_per_trial": n_evaluations,
+        "validation_episodes": eval_episodes,
+        "wall_seconds": round(seconds, 1),
+        **environment_info(),
+    }
+    if complete:
+        best = study.best_trial
+        summary["best_value"] = best.value
+        summary["best_number"] = best.number
+        atomic_write_text(
+            out / f"best_{env_id}.yml",
+            yaml.safe_dump({env_id: best.user_attrs["hyperparams"]}, sort_keys=False),
+        )
+    atomic_write_text(out / f"summary_{env_id}.json", json.dumps(summary, indent=2, default=str))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m experiments.tune --env ID --trials N --timesteps T --out DIR``."""
+    parser = argparse.ArgumentParser(description="Optuna search for PPO (zoo style).")
+    parser.add_argument("--env", required=True)
+    parser.add_argument("--trials", type=int, default=12)
+    parser.add_argument("--timesteps", type=int, default=60_000)
+    parser.add_argument("--evaluations", type=int, default=4, help="validations per trial")
+    parser.add_argument("--eval-episodes", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--timeout", type=float, default=None, help="seconds for the session")
+    parser.add_argument("--out", default="experiments/results/tune")
+    args = parser.parse_args(argv)
+    study = run_study(
+        args.env,
+        args.trials,
+        args.timesteps,
+        args.out,
+        n_evaluations=args.evaluations,
+        eval_episodes=args.eval_episodes,
+        seed=args.seed,
+        timeout=args.timeout,
+    )
+    complete = [t for t in study.trials if t.state.name == "COMPLETE"]
+    if complete:
+        print(f"best value {study.best_value:.4g} with {study.best_trial.user_attrs['hyperparams']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

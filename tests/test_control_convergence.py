@@ -109,7 +109,7 @@ def test_notes_table_values():
 
 
 def _reference_single(system, eps, rho, sigma):
-    return one_primitive(system, eps, rho, sigma, False, rtol=1e-11)
+    return one_primitive(system, eps, rho, sigma, None, rtol=1e-11)
 
 
 @pytest.mark.slow
@@ -132,5 +132,8 @@ def test_errors_do_not_accumulate(name, rho, sigma0, xi0):
         assert velocity[k] <= 3.0 * ref_velocity, (k, velocity[k], ref_velocity)
         assert pose[k] <= 3.0 * ref_pose + 1e-9, (k, pose[k], ref_pose)
     if name == "planar":
-        # notes sec. 4: about 1.3e-4 at every primitive
-        assert velocity.max() < 2.5e-4
+        # notes sec. 4: about 1.3e-4 at every primitive. The first primitive starts at sigma = 0
+        # exactly, where Definition 4 gives alpha = 0 and beta12 = 1 (not 2): its error is 9e-4
+        # (the single-primitive reference at sigma = 0 has the same), from then on 1.27e-4.
+        assert velocity[1:].max() < 2.5e-4
+        assert velocity[0] < 1.5e-3

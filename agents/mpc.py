@@ -80,7 +80,8 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "cost": {
         "weights": None,
         "scale": {"w_speed": 1.0, "w_transverse": 1.0, "w_pose": 1.0, "w_force": 1.0},
-        "terminal_time": 10.0,
+        "terminal_time": 200.0,
+        "terminal_speed_weight": 2.0e4,
     },
     "seed": {"amplitude": 0.3, "frequency": 1.0, "speed_error_threshold": 1e-3},
     "solver": {
@@ -214,6 +215,7 @@ class _Model:
         self.substeps = int(config["rk4_substeps"])
         self.weights = dict(weights)
         self.terminal_time = float(config["cost"]["terminal_time"])
+        self.terminal_speed_weight = float(config["cost"]["terminal_speed_weight"])
 
         n, m = self.n, self.m
         ad_basis, hat_basis = _basis_matrices(system.group)
@@ -234,6 +236,7 @@ class _Model:
         xi_dot = ca.mtimes(Iinv, ca.mtimes(ad_xi.T, ca.mtimes(I, xi))) + ca.mtimes(Bf, a)
         h_dot = ca.mtimes(h, hat_xi)
         f = ca.Function("f", [x, a], [ca.vertcat(xi_dot, ca.reshape(h_dot, 9, 1))])
+        self.f = f  # continuous-time right-hand side of (3) and (1)
 
         speed = ca.dot(ca.DM(speed_row), xi)
         transverse = xi - speed * ca.DM(xi_re)
@@ -246,6 +249,8 @@ class _Model:
             + w["w_pose"] * pose
         )
         self.state_cost = ca.Function("l", [x, target], [state_cost])
+        terminal = self.terminal_time * state_cost + self.terminal_speed_weight * (speed - target) ** 2
+        self.terminal_cost = ca.Function("l_N", [x, target], [terminal])
         self.speed_fn = ca.Function("speed", [x], [speed])
 
         # one environment step: RK4 substeps, stage cost = per-step env cost at the step's end
@@ -278,7 +283,7 @@ class _Model:
             x_next, c = self.interval(X[:, k], U[:, k], tgt)
             J = J + c
             g.append(X[:, k + 1] - x_next)
-        J = J + self.terminal_time * self.state_cost(X[:, N], tgt)
+        J = J + self.terminal_cost(X[:, N], tgt)
         wvar = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
         self.n_w = int(wvar.shape[0])
         self.n_g = self.nx * (N + 1)
@@ -441,6 +446,9 @@ class MPCAgent:
         self._plan_start = 0  # step at which self.plan[0] applies
         self._next_replan = 0
         self._fallback_mode = False
+        # speed error at which a seeded solve still returned a zero plan (a local minimum of the
+        # finite-horizon cost, see the module docstring): re-seed only if the error doubles
+        self._seed_floor = 0.0
 
     def reset(self, obs=None, info: Mapping | None = None) -> None:  # noqa: ANN001
         """Start an episode: drop the plan and the warm start, zero :attr:`episode_stats`."""
@@ -508,7 +516,8 @@ class MPCAgent:
         seeded = False
         seed = self.config["seed"]
         speed_error = abs(float(self._speed_row @ x0[: model.n]) - target)
-        if np.abs(U).max() < 1e-3 and speed_error > float(seed["speed_error_threshold"]):
+        threshold = max(float(seed["speed_error_threshold"]), 2.0 * self._seed_floor)
+        if np.abs(U).max() < 1e-3 and speed_error > threshold:
             t = (np.arange(N) + 0.5) * self.spi * self.dt * float(seed["frequency"])
             amp = float(seed["amplitude"])
             phases = np.arange(m) * (np.pi / 2.0)
@@ -564,6 +573,8 @@ class MPCAgent:
         self._lam_g = np.asarray(result["lam_g"], dtype=float).ravel()
         self._lam_x = np.asarray(result["lam_x"], dtype=float).ravel()
         self.plan = np.clip(model.unpack(w)[1], -1.0, 1.0)
+        if seeded and np.abs(self.plan).max() < 1e-3:
+            self._seed_floor = abs(float(self._speed_row @ x0[: model.n]) - target)
         self._plan_start = self._step
         self._fallback_mode = False
 

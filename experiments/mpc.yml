@@ -20,7 +20,15 @@ cost:
   # Multipliers on those weights (1 = the MPC minimises exactly the negative predicted reward).
   scale: {w_speed: 1.0, w_transverse: 1.0, w_pose: 1.0, w_force: 1.0}
   # Terminal cost = state part of the stage cost at the horizon's end held for this many time units.
+  # (200 ~ the default episode, 64 pi: an error left at the horizon's end persists that long).
   terminal_time: 200.0
+  # Extra terminal weight on (speed - target)^2, a soft terminal constraint "end at the target
+  # speed". The speed is changed only through Lie brackets (quadratic in the force), so removing a
+  # speed error e costs O(e) in transverse-velocity cost while it saves O(e^2): with the reward's
+  # weights alone any finite-horizon MPC stops at an offset of order w_transverse / (w_speed T).
+  # This weight pushes that offset (about 60 / weight on the satellite) below the evaluation's
+  # 1e-2 speed tolerance.
+  terminal_speed_weight: 2.0e4
 
 # Initial guess when the warm start is (nearly) zero and |speed - target| > speed_error_threshold:
 # u = 0 is a stationary point of the NLP on the relative equilibrium (no linear controllability),

@@ -1,0 +1,130 @@
+"""The MPC baseline (agents/mpc.py): model = the environment's system, reaches targets, fallbacks."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+ca = pytest.importorskip("casadi")
+
+import releq_gym  # noqa: E402,F401 - registers the ids
+from agents.evaluation import make_agent, run_episode  # noqa: E402
+from agents.mpc import MPCAgent, default_config_path, load_config  # noqa: E402
+
+ENV_IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+SHORT = 4.0 * math.pi  # one primitive of the scripted agent; 128 steps
+
+
+def _env(env_id: str, duration: float = SHORT) -> gym.Env:
+    return gym.make(env_id, duration=duration)
+
+
+def test_config_is_packaged_and_validated():
+    path = default_config_path()
+    assert path is not None and path.name == "mpc.yml"
+    config = load_config({"horizon": 7, "solver": {"max_iter": 3}})
+    assert config["horizon"] == 7 and config["solver"]["max_iter"] == 3
+    assert config["solver"]["tol"] == load_config()["solver"]["tol"]  # nested keys merge
+    with pytest.raises(ValueError, match="unknown MPC config keys"):
+        load_config({"horizn": 7})
+    with pytest.raises(ValueError, match="positive integer"):
+        load_config({"horizon": 0})
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_model_is_the_environment_system(env_id):
+    """The symbolic step equals the environment's transition (RK4 vs RKMK4, O(dt^5))."""
+    env = _env(env_id)
+    agent = MPCAgent(env, {"horizon": 2})
+    system = env.unwrapped.system
+    rng = np.random.default_rng(1)
+    _, info = env.reset(seed=0, options={"initial_speed": 0.3, "target_speed": 0.3})
+    for _ in range(5):
+        action = rng.uniform(-1, 1, system.m).astype(np.float32)
+        x0, target = agent.measured_state(info)
+        x1, cost = agent._model.env_step(x0, action, target)
+        _, reward, _, _, info = env.step(action)
+        x_env, _ = agent.measured_state(info)
+        assert np.max(np.abs(np.asarray(x1).ravel() - x_env)) < 1e-6
+        # the stage cost is the negative reward (pose term through its smooth surrogate)
+        assert float(cost) == pytest.approx(-reward, rel=1e-3, abs=1e-7)
+    # the continuous-time field is eq. (3) and eq. (1) of the MechanicalSystem
+    for _ in range(5):
+        xi = rng.normal(size=system.n)
+        h0 = system.group.exp(rng.normal(size=system.n))
+        a = rng.uniform(-1, 1, system.m)
+        rhs = np.asarray(agent._model.f(np.concatenate([xi, h0.reshape(-1, order="F")]), a)).ravel()
+        expected = system.velocity_rhs(xi, env.unwrapped.max_force * a)
+        assert np.allclose(rhs[: system.n], expected, atol=1e-12)
+        h_dot = h0 @ system.group.hat(xi)
+        assert np.allclose(rhs[system.n :].reshape(3, 3, order="F"), h_dot, atol=1e-12)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_reaches_target_within_bound(env_id):
+    """Speed change 0.2 -> 0.3 within one primitive (4 pi), through the shared evaluation loop."""
+    env = _env(env_id)
+    agent = make_agent("mpc", env)
+    actions = []
+    act = agent.act
+
+    def recording_act(obs, info):
+        action = act(obs, info)
+        actions.append(action)
+        return action
+
+    agent.act = recording_act
+    metrics = run_episode(env, agent, seed=0, options={"initial_speed": 0.2, "target_speed": 0.3})
+    actions = np.array(actions)
+    assert actions.dtype == np.float32 and np.all(np.abs(actions) <= 1.0)
+    assert metrics["peak_force"] <= env.unwrapped.max_force * (1 + 1e-9)
+    assert metrics["final_speed_error"] < 1e-2
+    assert metrics["time_to_target"] < SHORT / 2
+    assert metrics["final_transverse_velocity"] < 1e-2
+    assert metrics["agent_n_solves"] == math.ceil(metrics["length"] / agent.replan_every)
+    assert metrics["agent_n_failures"] == 0
+    assert metrics["agent_solve_seconds_mean"] > 0
+
+
+def test_cpu_time_limit_falls_back_to_zero_without_crashing():
+    env = _env("ReleqSatellite-v0", duration=32 * 2 * math.pi / 64)  # 32 steps
+    agent = MPCAgent(env, {"solver": {"max_cpu_time": 1e-9}})
+    metrics = run_episode(env, agent, seed=0, options={"initial_speed": 0.2, "target_speed": 0.3})
+    stats = agent.episode_stats
+    assert metrics["length"] == 32
+    assert stats["n_solves"] == 8 and stats["n_failures"] == 8 and stats["n_fallbacks"] == 8
+    assert stats["n_zero_fallbacks"] == 8  # no plan ever existed
+    assert stats["n_fallback_steps"] == 32
+    assert "CpuTime" in stats["last_status"]
+    assert metrics["control_effort"] == 0.0
+    assert agent.stats["n_failures"] == 8  # cumulative counters too
+
+
+def test_injected_solver_failure_uses_previous_plan():
+    env = _env("ReleqPlanarBody-v0")
+    agent = MPCAgent(env)
+    obs, info = env.reset(seed=0, options={"initial_speed": 0.2, "target_speed": 0.3})
+    agent.reset(obs, info)
+    first = agent.act(obs, info)  # one successful solve
+    plan = agent.plan.copy()
+    assert agent.stats["n_failures"] == 0 and np.any(plan != 0)
+
+    def broken(args):
+        raise RuntimeError("injected")
+
+    agent._solve = broken
+    taken = [first]
+    for _ in range(3 * agent.replan_every - 1):
+        obs, _, _, _, info = env.step(taken[-1])
+        taken.append(agent.act(obs, info))
+    taken = np.array(taken)
+    expected = np.repeat(plan, agent.spi, axis=0)[: len(taken)].astype(np.float32)
+    assert np.array_equal(taken, expected)
+    stats = agent.episode_stats
+    assert stats["n_failures"] == 2 and stats["n_fallbacks"] == 2 and stats["n_zero_fallbacks"] == 0
+    assert stats["last_status"].startswith("exception: RuntimeError")
+    # past the end of the stale plan: zero force
+    assert np.all(agent._planned_action(agent._plan_start + agent.spi * agent.horizon) == 0)

@@ -66,6 +66,7 @@ class Settings:
     ppo_overrides: dict[str, Any]  # empty = SB3 defaults
     memory_n: int
     memory_steps: int
+    memory_processes: str  # "each": one fresh process per id (clean RSS); "one": all in one
 
     @classmethod
     def full(cls) -> Settings:
@@ -80,6 +81,7 @@ class Settings:
             ppo_overrides={},
             memory_n=8192,
             memory_steps=50,
+            memory_processes="each",
         )
 
     @classmethod
@@ -96,6 +98,7 @@ class Settings:
             ppo_overrides={"n_steps": 64, "batch_size": 32, "n_epochs": 1},
             memory_n=256,
             memory_steps=5,
+            memory_processes="one",
         )
 
 
@@ -374,7 +377,7 @@ def _status_kib(field: str) -> int | None:
 
 
 def memory_probe(env_id: str, num_envs: int, steps: int) -> dict[str, Any]:
-    """Runs in a fresh process: memory of creating, resetting and stepping the batched env."""
+    """Memory of creating, resetting and stepping the batched env (run in a fresh process)."""
     import tracemalloc
 
     import gymnasium as gym
@@ -409,7 +412,7 @@ def memory_probe(env_id: str, num_envs: int, steps: int) -> dict[str, Any]:
     if rss_before is not None:
         top = rss_peak if rss_peak is not None else rss_after
         rss_delta = None if top is None else (top - rss_before) / 1024
-    return {
+    row = {
         "env_id": env_id,
         "vector_env": type(env.unwrapped).__name__,
         "num_envs": num_envs,
@@ -419,27 +422,37 @@ def memory_probe(env_id: str, num_envs: int, steps: int) -> dict[str, Any]:
         "rss_is_peak": rss_peak is not None,
         "bytes_per_env": peak / num_envs,
     }
+    env.close()
+    del env
+    gc.collect()
+    return row
 
 
 def bench_memory(ids: Sequence[str], settings: Settings, tick: Callable[[str], None]) -> list[dict[str, Any]]:
-    rows = []
+    """Fresh subprocesses: one per id (full mode; the RSS growth is only clean there) or one for
+    all ids in turn (quick mode; tracemalloc is per id either way, RSS reuses freed pages)."""
+    names = [*ids, BATCH_REFERENCE]
+    groups = [[name] for name in names] if settings.memory_processes == "each" else [names]
     root = Path(__file__).resolve().parent.parent
-    for env_id in (*ids, BATCH_REFERENCE):
+    rows: list[dict[str, Any]] = []
+    for group in groups:
         command = [
             sys.executable,
             "-m",
             "experiments.perf",
             "--memory-probe",
-            env_id,
             str(settings.memory_n),
             str(settings.memory_steps),
+            *group,
         ]
         result = subprocess.run(command, capture_output=True, text=True, cwd=root, check=False)
         if result.returncode != 0:
-            rows.append({"env_id": env_id, "num_envs": settings.memory_n, "error": result.stderr[-2000:]})
+            error = result.stderr[-2000:]
+            rows += [{"env_id": name, "num_envs": settings.memory_n, "error": error} for name in group]
         else:
-            rows.append(json.loads(result.stdout.strip().splitlines()[-1]))
-        tick(f"(d) memory {env_id}")
+            rows += json.loads(result.stdout.strip().splitlines()[-1])
+        for name in group:
+            tick(f"(d) memory {name}")
     return rows
 
 
@@ -565,6 +578,8 @@ def to_markdown(results: dict[str, Any]) -> str:
         "",
     ]
     for title, header, rows in tables(results):
+        if not rows:
+            continue
         lines += [f"## {title}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         lines += ["| " + " | ".join(row) + " |" for row in rows]
         lines.append("")
@@ -584,6 +599,8 @@ def print_tables(results: dict[str, Any]) -> None:
         "Machine: " + ", ".join(f"{key}={value}" for key, value in machine.items()), highlight=False
     )
     for title, header, rows in tables(results):
+        if not rows:
+            continue
         table = Table(title=title, title_justify="left")
         for index, column in enumerate(header):
             table.add_column(column, justify="left" if index == 0 else "right")
@@ -632,6 +649,7 @@ def run(settings: Settings, ids: Sequence[str], quick: bool, sections: Sequence[
             "ppo_envs": settings.ppo_envs,
             "ppo_overrides": settings.ppo_overrides,
             "memory_n": settings.memory_n,
+            "memory_processes": settings.memory_processes,
             "ids": list(ids),
         },
         "single": [],
@@ -683,12 +701,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS))
     parser.add_argument("--repeats", type=int, default=None, help="override the number of repeats")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--memory-probe", nargs=3, metavar=("ENV_ID", "N", "STEPS"), help=argparse.SUPPRESS)
+    parser.add_argument("--memory-probe", nargs="+", metavar="N STEPS ENV_ID", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
 
     if args.memory_probe:
-        env_id, num_envs, steps = args.memory_probe
-        print(json.dumps(memory_probe(env_id, int(num_envs), int(steps))))
+        num_envs, steps, *env_ids = args.memory_probe
+        print(json.dumps([memory_probe(env_id, int(num_envs), int(steps)) for env_id in env_ids]))
         return 0
 
     settings = Settings.quick() if args.quick else Settings.full()

@@ -28,7 +28,7 @@ cost:
   # weights alone any finite-horizon MPC stops at an offset of order w_transverse / (w_speed T).
   # This weight pushes that offset (about 60 / weight on the satellite) below the evaluation's
   # 1e-2 speed tolerance.
-  terminal_speed_weight: 2.0e4
+  terminal_speed_weight: 2.0e+4
 
 # Initial guess when the warm start is (nearly) zero and |speed - target| > speed_error_threshold:
 # u = 0 is a stationary point of the NLP on the relative equilibrium (no linear controllability),

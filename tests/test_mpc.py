@@ -28,6 +28,12 @@ def test_config_is_packaged_and_validated():
     config = load_config({"horizon": 7, "solver": {"max_iter": 3}})
     assert config["horizon"] == 7 and config["solver"]["max_iter"] == 3
     assert config["solver"]["tol"] == load_config()["solver"]["tol"]  # nested keys merge
+    # the in-code defaults (used when the YAML is not installed) equal the YAML
+    import yaml
+
+    from agents.mpc import DEFAULT_CONFIG, _merge
+
+    assert _merge(DEFAULT_CONFIG, yaml.safe_load(path.read_text())) == DEFAULT_CONFIG
     with pytest.raises(ValueError, match="unknown MPC config keys"):
         load_config({"horizn": 7})
     with pytest.raises(ValueError, match="positive integer"):

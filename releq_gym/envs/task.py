@@ -45,7 +45,7 @@ import numba as nb
 import numpy as np
 
 from ..mechanics import MechanicalSystem
-from ..mechanics.kernels import kernel_arrays, step_one
+from ..mechanics.kernels import kernel_arrays, step_body
 
 # ---------------------------------------------------------------------------- layouts
 COL_G = 0  # 9 entries, row-major
@@ -92,7 +92,7 @@ def _clip(x, limit):
     return min(max(x, -limit), limit)
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _evaluate(code, P, row, obs, a0, a1):
     """Observation, cost terms and flags of ``row`` after the action ``(a0, a1)`` (clipped)."""
     # --- transverse pose error, see the module docstring
@@ -173,20 +173,30 @@ def task_step(code, I, Iinv, P, state, action, obs, active):
 
     Returns -1, or the index of the first active row with a non-finite action (then nothing has
     been changed). Actions are clipped to ``[-1, 1]``; the force ``u = max_force * action`` is held
-    over the step (``substeps`` internal RKMK4 steps).
+    over the step (``substeps`` internal RKMK4 steps). The loop is compiled once per group (literal
+    ``code``), so no group test is left inside it.
     """
     n = state.shape[0]
     for i in range(n):
         if active[i]:
             if not (math.isfinite(action[i, 0]) and math.isfinite(action[i, 1])):
                 return i
+    if code == 0:
+        _step_rows(0, I, Iinv, P, state, action, obs, active)
+    else:
+        _step_rows(1, I, Iinv, P, state, action, obs, active)
+    return -1
+
+
+@nb.njit(**_JIT, inline="always")
+def _step_rows(code, I, Iinv, P, state, action, obs, active):
     G = np.empty((3, 3))
     X = np.empty(3)
     F = np.empty(3)
     substeps = int(P[P_SUBSTEPS])
     h = P[P_DT] / substeps
     mf = P[P_MAX_FORCE]
-    for i in range(n):
+    for i in range(state.shape[0]):
         if not active[i]:
             continue
         row = state[i]
@@ -198,7 +208,7 @@ def task_step(code, I, Iinv, P, state, action, obs, active):
             for c in range(3):
                 G[r, c] = row[3 * r + c]
             X[r] = row[COL_XI + r]
-        step_one(code, I, Iinv, G, X, F, h, substeps)
+        step_body(code, I, Iinv, G, X, F, h, substeps)
         for r in range(3):
             for c in range(3):
                 row[3 * r + c] = G[r, c]
@@ -206,12 +216,19 @@ def task_step(code, I, Iinv, P, state, action, obs, active):
         row[COL_STEP] += 1.0
         row[COL_FORCE], row[COL_FORCE + 1] = u0, u1
         _evaluate(code, P, row, obs[i], a0, a1)
-    return -1
 
 
 @nb.njit(**_JIT)
 def task_reset(code, P, state, obs, mask):
     """Evaluate freshly written rows (``g, xi, g_ref, target``; step 0): observation and info."""
+    if code == 0:
+        _reset_rows(0, P, state, obs, mask)
+    else:
+        _reset_rows(1, P, state, obs, mask)
+
+
+@nb.njit(**_JIT, inline="always")
+def _reset_rows(code, P, state, obs, mask):
     for i in range(state.shape[0]):
         if mask[i]:
             row = state[i]
@@ -461,21 +478,25 @@ def info_from_row(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[floa
 
 
 def info_from_state(state: np.ndarray, dt: float) -> dict[str, np.ndarray]:
-    """The vector environment's batched ``info`` (arrays with a leading batch axis; copies)."""
+    """The vector environment's batched ``info``: arrays with a leading batch axis.
+
+    All arrays are views of one private copy of the state, so later steps never change them.
+    """
     n = state.shape[0]
+    s = state.copy()
     return {
-        "g": state[:, COL_G : COL_G + 9].reshape(n, 3, 3).copy(),
-        "xi": state[:, COL_XI : COL_XI + 3].copy(),
-        "g_ref": state[:, COL_G_REF : COL_G_REF + 9].reshape(n, 3, 3).copy(),
-        "t": state[:, COL_STEP] * dt,
-        "speed": state[:, COL_SPEED].copy(),
-        "target_speed": state[:, COL_TARGET].copy(),
-        "force": state[:, COL_FORCE : COL_FORCE + 2].copy(),
-        "transverse_velocity": state[:, COL_TRANSVERSE].copy(),
-        "pose_error": state[:, COL_POSE : COL_POSE + 2].copy(),
-        "cost_speed": state[:, COL_COST_SPEED].copy(),
-        "cost_transverse": state[:, COL_COST_TRANSVERSE].copy(),
-        "cost_pose": state[:, COL_COST_POSE].copy(),
-        "cost_force": state[:, COL_COST_FORCE].copy(),
-        "diverged": state[:, COL_DIVERGED] != 0.0,
+        "g": s[:, COL_G : COL_G + 9].reshape(n, 3, 3),
+        "xi": s[:, COL_XI : COL_XI + 3],
+        "g_ref": s[:, COL_G_REF : COL_G_REF + 9].reshape(n, 3, 3),
+        "t": s[:, COL_STEP] * dt,
+        "speed": s[:, COL_SPEED],
+        "target_speed": s[:, COL_TARGET],
+        "force": s[:, COL_FORCE : COL_FORCE + 2],
+        "transverse_velocity": s[:, COL_TRANSVERSE],
+        "pose_error": s[:, COL_POSE : COL_POSE + 2],
+        "cost_speed": s[:, COL_COST_SPEED],
+        "cost_transverse": s[:, COL_COST_TRANSVERSE],
+        "cost_pose": s[:, COL_COST_POSE],
+        "cost_force": s[:, COL_COST_FORCE],
+        "diverged": s[:, COL_DIVERGED] != 0.0,
     }

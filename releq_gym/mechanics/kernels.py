@@ -19,6 +19,7 @@ from .system import MechanicalSystem
 
 GROUP_CODES: dict[type[MatrixLieGroup], int] = {SO3: 0, SE2: 1}
 _SMALL = 1e-4
+_TWELFTH = 1.0 / 12.0
 _JIT = dict(cache=True, fastmath=False, nogil=True)
 
 
@@ -194,16 +195,30 @@ def _stage(code, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
     x2 = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
     c0, c1, c2 = _bracket_t(code, t0, t1, t2, x0, x1, x2)  # [theta, xi]
     d0, d1, d2 = _bracket_t(code, t0, t1, t2, c0, c1, c2)  # [theta, [theta, xi]]
-    k0 = x0 + 0.5 * c0 + d0 / 12.0
-    k1 = x1 + 0.5 * c1 + d1 / 12.0
-    k2 = x2 + 0.5 * c2 + d2 / 12.0
+    k0 = x0 + 0.5 * c0 + d0 * _TWELFTH
+    k1 = x1 + 0.5 * c1 + d1 * _TWELFTH
+    k2 = x2 + 0.5 * c2 + d2 * _TWELFTH
     j0, j1, j2 = _Ad_inv_T_t(code, E, f0, f1, f2)
     return k0, k1, k2, j0, j1, j2
 
 
 @nb.njit(**_JIT)
 def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
-    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size ``h``."""
+    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size ``h``.
+
+    ``code`` selects the group; the body is inlined with a literal code per group so that every
+    group test inside it folds away at compile time (callers in other kernels can do the same
+    with :func:`step_body`).
+    """
+    if code == 0:
+        step_body(0, I, Iinv, g, xi, Fu, h, substeps)
+    else:
+        step_body(1, I, Iinv, g, xi, Fu, h, substeps)
+
+
+@nb.njit(**_JIT, inline="always")
+def step_body(code, I, Iinv, g, xi, Fu, h, substeps):
+    """:func:`step_one`'s body; inline it with a literal ``code`` for a group-specialised kernel."""
     f0, f1, f2 = Fu[0], Fu[1], Fu[2]
     for _ in range(substeps):
         v0, v1, v2 = xi[0], xi[1], xi[2]
@@ -234,7 +249,10 @@ def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
         xi[0] = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
         xi[1] = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
         xi[2] = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
-        angle = math.atan2(g[1, 0], g[0, 0]) + t0  # SE(2) only: see SE2.mul_exp
+        if code == 1:  # SE(2): rotation by angle addition, see SE2.mul_exp
+            angle = math.atan2(g[1, 0], g[0, 0]) + t0
+        else:
+            angle = 0.0
         for r in range(3):
             g0, g1, g2 = g[r, 0], g[r, 1], g[r, 2]
             g[r, 0] = g0 * E[0] + g1 * E[3] + g2 * E[6]
@@ -252,8 +270,12 @@ def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
 def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
     """In place: advance every ``(g[i], xi[i])`` by ``dt`` under the force ``Fu[i]`` (held)."""
     h = dt / substeps
-    for i in range(g.shape[0]):
-        step_one(code, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
+    if code == 0:
+        for i in range(g.shape[0]):
+            step_body(0, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
+    else:
+        for i in range(g.shape[0]):
+            step_body(1, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
 
 
 def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray]:

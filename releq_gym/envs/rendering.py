@@ -115,15 +115,16 @@ class PlanarRenderer(_Renderer):
         self.size = max(float(arm), 0.2)
 
     def _point(self, g: np.ndarray) -> tuple[float, ...]:
-        return float(g[0, 2]), float(g[1, 2])
+        return float(g[0, 2]), float(g[1, 2]), math.degrees(math.atan2(g[1, 0], g[0, 0]))
 
     def _draw(self, fig: Any, g: np.ndarray, g_ref: np.ndarray, t: float) -> None:
         from matplotlib.patches import Ellipse
 
         ax = fig.add_axes((0.08, 0.08, 0.88, 0.86))
-        path = np.array(self.points) if self.points else np.zeros((1, 2))
-        finite = np.all(np.isfinite(path), axis=1)
-        path = path[finite] if finite.any() else np.zeros((1, 2))
+        poses = np.array(self.points) if self.points else np.zeros((1, 3))
+        finite = np.all(np.isfinite(poses), axis=1)
+        poses = poses[finite] if finite.any() else np.zeros((1, 3))
+        path = poses[:, :2]
         x, y = float(g[0, 2]), float(g[1, 2])
         if not (math.isfinite(x) and math.isfinite(y)):
             x, y = path[-1]
@@ -136,6 +137,10 @@ class PlanarRenderer(_Renderer):
         s = np.array([-4.0 * half, 4.0 * half]) + float(d @ (centre - p0))
         ax.plot(p0[0] + s * d[0], p0[1] + s * d[1], color="0.75", lw=1.0, ls="--", label="reference")
         ax.plot(path[:, 0], path[:, 1], ":", color="tab:blue", lw=1.2, label="centre of mass")
+        # earlier poses at equidistant times, as in the paper's Fig. 2
+        for px, py, angle in poses[:: max(1, len(poses) // 10)][:-1]:
+            ax.add_patch(Ellipse((px, py), 0.6 * self.size, 1.2 * self.size, angle=angle, fc="none",
+                                 ec="0.5", lw=0.8))  # fmt: skip
         ax.add_patch(
             Ellipse((x, y), 0.6 * self.size, 1.2 * self.size, angle=heading, fc="tab:orange",
                     ec="k", alpha=0.8)

@@ -201,7 +201,7 @@ def _print_table(episodes: list[dict[str, float]], summary: dict[str, float], ar
     from rich.table import Table
 
     table = Table(title=f"{args.agent} on {args.env} (evaluation seed {args.seed})")
-    for _key, title, _fmt in _COLUMNS:
+    for _key, title, _pattern in _COLUMNS:
         table.add_column(title, justify="right")
     for episode in episodes:
         table.add_row(*(_fmt(fmt, episode.get(key, math.nan)) for key, _t, fmt in _COLUMNS))

@@ -1,0 +1,252 @@
+"""The ``releq`` CLI end to end: short training runs, resume, determinism, every bad argument."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from releq_gym.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "experiments" / "configs" / "smoke.yaml"
+ENV = "ReleqSatellite-v0"
+# 256-step episodes, 2 envs x 128 steps per PPO update
+SHORT = ["--env-kwargs", f"duration:{8 * math.pi}"]
+TINY = ["--override", "n_envs:2", "n_steps:128", "batch_size:64", "n_epochs:2"]
+
+
+def train_args(out: Path, timesteps: int = 1024, seed: int = 0, *extra: str) -> list[str]:
+    return [
+        "train", "--algo", "ppo", "--env", ENV, "--timesteps", str(timesteps), "--seed", str(seed),
+        "--out", str(out), "--eval-freq", "512", "--eval-episodes", "1", "--checkpoint-freq", "256",
+        "--no-progress", *SHORT, *TINY, *extra,
+    ]  # fmt: skip
+
+
+def run_cli(capsys: Any, *argv: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(argv))
+    except SystemExit as exit_:  # argparse
+        code = int(exit_.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_usage_error(capsys: Any, *argv: str, match: str) -> None:
+    code, _out, err = run_cli(capsys, *argv)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "error:" in lines[0] and match in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: Any) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "run"
+    assert main(train_args(out)) == 0
+    return out
+
+
+# ------------------------------------------------------------------------------ help
+@pytest.mark.parametrize("command", [[], ["train"], ["evaluate"], ["benchmark"], ["figures"]])
+def test_help(capsys: Any, command: list[str]) -> None:
+    code, out, _err = run_cli(capsys, *command, "--help")
+    assert code == 0 and "usage: releq" in out
+
+
+def test_console_script_is_installed() -> None:
+    script = Path(sys.executable).with_name("releq")
+    assert script.is_file()
+    done = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "benchmark" in done.stdout
+
+
+# ----------------------------------------------------------------------------- train
+def test_train_writes_model_stats_config_and_logs(trained: Path) -> None:
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "evaluations.npz", "run.json"):
+        assert (trained / name).is_file(), name
+    assert list((trained / "tb").rglob("events.out.tfevents.*"))
+    checkpoint = json.loads((trained / "checkpoints" / "checkpoint.json").read_text())
+    assert checkpoint["timesteps"] == 1024
+    assert {"model", "vecnormalize"} <= set(checkpoint["files"])
+    assert not list((trained / "checkpoints").glob(".*tmp*"))  # no temporary files left
+    config = yaml.safe_load((trained / "config.yml").read_text())
+    assert config["algo"] == "ppo" and config["env_id"] == ENV and config["seed"] == 0
+    assert config["hyperparams"]["n_steps"] == 128  # the override, as used
+    assert config["hyperparams"]["gamma"] == 0.999  # from experiments/hyperparams/ppo.yml
+    assert config["env_kwargs"]["duration"] == pytest.approx(8 * math.pi)
+    assert "stable_baselines3" in config["versions"] and "torch" in config["versions"]
+    assert len(config["git_commit"]) == 40
+    status = json.loads((trained / "run.json").read_text())
+    assert status["complete"] and status["timesteps"] == 1024
+    evaluations = np.load(trained / "evaluations.npz")
+    assert evaluations["timesteps"].tolist() == [0, 512, 1024]
+
+
+def test_identical_seeds_give_identical_results(capsys: Any, tmp_path: Path, trained: Path) -> None:
+    again = tmp_path / "again"
+    assert main(train_args(again)) == 0
+    a, b = np.load(trained / "evaluations.npz"), np.load(again / "evaluations.npz")
+    np.testing.assert_array_equal(a["results"], b["results"])
+    capsys.readouterr()
+    outputs = []
+    for model in (trained, again):
+        code, out, _ = run_cli(
+            capsys, "evaluate", "--agent", "ppo", "--model", str(model), "--env", ENV,
+            "--episodes", "2", "--seed", "1", "--json", "--no-progress", *SHORT,
+        )  # fmt: skip
+        assert code == 0
+        outputs.append(json.loads(out))
+    assert [e["return"] for e in outputs[0]["episodes"]] == [
+        e["return"] for e in outputs[1]["episodes"]
+    ]
+    assert outputs[0]["episode_seeds"] == [11_000, 11_001]
+
+
+def test_evaluate_prints_per_episode_metrics(capsys: Any, trained: Path) -> None:
+    code, out, _ = run_cli(
+        capsys, "evaluate", "--agent", "zero", "--env", ENV, "--episodes", "2", "--json",
+        "--no-progress", *SHORT,
+    )  # fmt: skip
+    assert code == 0
+    payload = json.loads(out)
+    episode = payload["episodes"][0]
+    for key in (
+        "return", "final_speed_error", "time_to_target", "final_transverse_velocity",
+        "final_pose_error", "control_effort", "peak_force", "saturation_fraction",
+    ):  # fmt: skip
+        assert key in episode
+    code, out, _ = run_cli(
+        capsys, "evaluate", "--agent", "ppo", "--model", str(trained / "model.zip"), "--env", ENV,
+        "--episodes", "1", "--no-progress", *SHORT,
+    )  # fmt: skip
+    assert code == 0 and "speed err" in out and "mean return" in out
+
+
+def test_resume_after_interruption(tmp_path: Path) -> None:
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "releq_gym.cli", *train_args(out, timesteps=6144)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    checkpoint = out / "checkpoints" / "checkpoint.json"
+    deadline = time.time() + 300  # generous: the machine may be loaded
+    while time.time() < deadline and process.poll() is None:
+        if checkpoint.is_file() and json.loads(checkpoint.read_text())["timesteps"] >= 512:
+            break
+        time.sleep(0.05)
+    assert process.poll() is None, process.communicate()
+    assert checkpoint.is_file(), "no checkpoint within the deadline"
+    process.send_signal(signal.SIGINT)
+    _stdout, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert "--resume" in stderr
+    status = json.loads((out / "run.json").read_text())
+    assert not status["complete"]
+    reached = json.loads(checkpoint.read_text())["timesteps"]
+    assert 512 <= reached < 6144
+    # without --resume the directory is protected
+    assert main(train_args(out, 6144)) == 2
+    assert main(train_args(out, 6144, 0, "--resume")) == 0
+    status = json.loads((out / "run.json").read_text())
+    assert status["complete"] and status["timesteps"] == 6144
+    assert status["sessions"][-1]["from"] == reached
+    steps = np.load(out / "evaluations.npz")["timesteps"]
+    assert steps.tolist() == sorted(set(steps.tolist())) and steps[-1] == 6144
+    # a complete run is not retrained
+    assert main(train_args(out, 6144, 0, "--resume")) == 0
+
+
+# ------------------------------------------------------------------------- benchmark
+def test_benchmark_smoke_resumes_and_plots(capsys: Any, tmp_path: Path) -> None:
+    out = tmp_path / "bench"
+    code, _, err = run_cli(capsys, "benchmark", "--config", str(SMOKE), "--out", str(out), "--no-progress")
+    assert code == 0, err
+    table = (out / "benchmark.md").read_text()
+    config = yaml.safe_load(SMOKE.read_text())
+    rows = (out / "benchmark.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + len(config["agents"]) * len(config["envs"])
+    assert "Git commit" in table and "Machine" in table and "IQM" in table
+    assert "| ppo | ReleqSatellite-v0 | 2 seeds |" in table
+    assert "| zero | ReleqSatellite-v0 | 2 episodes |" in table
+    stamp = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/evaluation.json")}
+    start = time.perf_counter()
+    code, _, _ = run_cli(capsys, "benchmark", "--config", str(SMOKE), "--out", str(out), "--no-progress")
+    assert code == 0 and time.perf_counter() - start < 20
+    assert stamp == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/evaluation.json")}
+    png = tmp_path / "curves.png"
+    code, outp, err = run_cli(
+        capsys, "figures", "--skip-paper", "--benchmark", str(out), "--out", str(png)
+    )
+    assert code == 0, err
+    assert png.is_file() and png.stat().st_size > 10_000
+
+
+# ----------------------------------------------------------------------- bad arguments
+def test_bad_arguments(capsys: Any, tmp_path: Path, trained: Path) -> None:
+    bad_yaml = tmp_path / "bad.yaml"
+    bad_yaml.write_text("envs: [ReleqSatellite-v0\n")
+    unknown_agent = tmp_path / "agent.yaml"
+    unknown_agent.write_text("envs: [ReleqSatellite-v0]\nagents: [{name: dqn}]\n")
+    unknown_env = tmp_path / "env.yaml"
+    unknown_env.write_text("envs: [Nope-v0]\nagents: [zero]\n")
+    unknown_key = tmp_path / "key.yaml"
+    unknown_key.write_text("envs: [ReleqSatellite-v0]\nagents: [zero]\nepisodes: 3\n")
+    no_entry = tmp_path / "ppo.yml"
+    no_entry.write_text("CartPole-v1: {n_timesteps: 10}\n")
+    ev = ["evaluate", "--env", ENV, "--no-progress"]
+    cases: list[tuple[list[str], str]] = [
+        (["train", "--algo", "ppo", "--env", "Nope-v0", "--out", str(tmp_path / "x")], "unknown environment id"),
+        (["train", "--algo", "dqn", "--env", ENV, "--out", str(tmp_path / "x")], "invalid choice"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--hyperparams", str(tmp_path / "none.yml")], "not found"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--hyperparams", str(no_entry)], "no hyperparameters"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--timesteps", "0"], "positive"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--seed", "-1"], "training range"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--env-kwargs", "duration"], "key:value"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--env-kwargs", "duration:-1"], "duration"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(tmp_path / "x"), "--override", "policy_kwargs:dict(oops"], "policy_kwargs"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(trained)], "--resume"),
+        (["train", "--algo", "ppo", "--env", ENV, "--out", str(trained), "--seed", "3", "--resume", *SHORT, *TINY], "seed differs"),
+        ([*ev, "--agent", "ppo"], "needs --model"),
+        ([*ev, "--agent", "ppo", "--model", str(tmp_path / "missing.zip")], "model file not found"),
+        ([*ev, "--agent", "ppo", "--model", str(tmp_path)], "no model.zip"),
+        ([*ev, "--agent", "sac", "--model", str(trained)], "trained with ppo"),
+        ([*ev, "--agent", "zero", "--model", str(trained)], "only for trained agents"),
+        ([*ev, "--agent", "alien"], "invalid choice"),
+        ([*ev, "--agent", "zero", "--episodes", "0"], "--episodes"),
+        ([*ev, "--agent", "zero", "--seed", "-2"], "--seed"),
+        ([*ev, "--agent", "zero", "--episodes", "many"], "invalid int"),
+        (["evaluate", "--agent", "zero", "--env", "Pendulum-v9"], "unknown environment id"),
+        (["benchmark", "--config", str(tmp_path / "none.yaml"), "--out", str(tmp_path)], "config file not found"),
+        (["benchmark", "--config", str(bad_yaml), "--out", str(tmp_path)], "invalid YAML"),
+        (["benchmark", "--config", str(unknown_agent), "--out", str(tmp_path)], "unknown agent"),
+        (["benchmark", "--config", str(unknown_env), "--out", str(tmp_path)], "unknown environment id"),
+        (["benchmark", "--config", str(unknown_key), "--out", str(tmp_path)], "unknown keys"),
+        (["benchmark", "--config", str(SMOKE), "--out", str(tmp_path), "--jobs", "0"], "--jobs"),
+        (["figures", "--skip-paper", "--benchmark", str(tmp_path / "none")], "not found"),
+        (["frobnicate"], "invalid choice"),
+    ]  # fmt: skip
+    for argv, match in cases:
+        assert_usage_error(capsys, *argv, match=match)
+
+
+def test_python_dash_m_entry_point_reports_errors_in_one_line() -> None:
+    env = dict(os.environ)
+    done = subprocess.run(
+        [sys.executable, "-m", "releq_gym.cli", "evaluate", "--agent", "zero", "--env", "X-v0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0 and "unknown environment id" in done.stderr

@@ -10,8 +10,8 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
     * Configuration (documented local reduction): the pose error ``h = g_ref^{-1} g`` as a full
       ``3 x 3`` matrix (rotation matrix on SO(3), homogeneous matrix on SE(2)) with eq. (1),
       ``h_dot = h hat(xi)``. The reference moves along the relative equilibrium,
-      ``g_ref(t) = g_ref(0) exp(s(t) xi_re)``, and the environment's pose error is the class of ``h``
-      modulo ``exp(s xi_re)`` on the left, so propagating ``h(0) = g_ref(0)^{-1} g(0)`` with
+      ``g_ref(t) = g_ref(0) exp(s(t) xi_re)``, and the environment's pose error is the class of
+      ``h`` modulo ``exp(s xi_re)`` on the left, so propagating ``h(0) = g_ref(0)^{-1} g(0)`` with
       eq. (1) alone gives the right class at every time in the horizon. Entries of ``h`` are
       integrated with RK4, which leaves the group by ``O(dt^5)`` per step: negligible over one
       horizon, and ``h`` is re-measured at every re-plan.
@@ -28,11 +28,16 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
 Cost (mapping to the environment's reward)
     The environment pays ``-dt (w_speed (speed - target)^2 + w_transverse |xi - speed xi_re|^2
     + w_pose |pose error|^2 + w_force |action|^2)`` per step. The MPC stage cost is exactly this
-    per-step cost (the negative predicted reward) at every environment step of the horizon, with the
-    environment's weights multiplied by the ``cost.scale`` factors of the YAML (all 1 by default,
-    i.e. the MPC maximises the predicted return), plus a terminal cost equal to the state part of the
-    stage cost at the end of the horizon held for ``cost.terminal_time`` more time units (a
-    cost-to-go approximation). The action bound ``|action_i| <= 1`` is a hard box constraint.
+    per-step cost (the negative predicted reward) at every environment step of the horizon, with
+    the environment's weights multiplied by the ``cost.scale`` factors of the YAML (all 1 by
+    default), plus a terminal cost: ``terminal_time`` times the state part of the stage cost at
+    the end of the horizon (the error held for that many more time units, a cost-to-go
+    approximation) plus ``terminal_speed_weight (speed - target)^2`` (a soft terminal constraint).
+    The latter is needed because the speed moves only through Lie brackets, quadratically in the
+    force: removing a speed error ``e`` costs ``O(e)`` (transverse velocity) but saves ``O(e^2)``,
+    so the reward's weights alone make any finite-horizon MPC stop at an offset of order
+    ``w_transverse / (w_speed T)`` (about 0.015 on the satellite, above the evaluation's 1e-2
+    tolerance). The action bound ``|action_i| <= 1`` is a hard box constraint.
 
 Receding horizon
     Re-plans every ``replan_every`` environment steps from the measured ``info["xi"]``,
@@ -157,7 +162,8 @@ def load_config(config: str | Path | Mapping | None = None) -> dict[str, Any]:
             merged = _merge(merged, config)
     unknown = set(merged) - set(DEFAULT_CONFIG)
     if unknown:
-        raise ValueError(f"unknown MPC config keys {sorted(unknown)}; known: {sorted(DEFAULT_CONFIG)}")
+        known = sorted(DEFAULT_CONFIG)
+        raise ValueError(f"unknown MPC config keys {sorted(unknown)}; known: {known}")
     for key in ("steps_per_interval", "horizon", "rk4_substeps", "replan_every"):
         value = merged[key]
         if not isinstance(value, (int, np.integer)) or value < 1:
@@ -181,7 +187,7 @@ def transverse_pose_cost_numeric(system, h: np.ndarray) -> float:
 
 
 def _pose_cost(system, h, lib):  # noqa: ANN001 - works on numpy arrays and CasADi SX
-    """``2 (1 - cos tilt)`` (SO(3)) or ``2 (1 - cos heading) + lateral^2`` (SE(2)); see module doc."""
+    """``2 (1 - cos tilt)`` (SO(3)) or ``2 (1 - cos heading) + lateral^2`` (SE(2)), see above."""
     name = system.group.name
     xi_re = np.asarray(system.xi_re, dtype=float)
     if name == "SO(3)":
@@ -249,7 +255,9 @@ class _Model:
             + w["w_pose"] * pose
         )
         self.state_cost = ca.Function("l", [x, target], [state_cost])
-        terminal = self.terminal_time * state_cost + self.terminal_speed_weight * (speed - target) ** 2
+        terminal = (
+            self.terminal_time * state_cost + self.terminal_speed_weight * (speed - target) ** 2
+        )
         self.terminal_cost = ca.Function("l_N", [x, target], [terminal])
         self.speed_fn = ca.Function("speed", [x], [speed])
 
@@ -606,5 +614,6 @@ class MPCAgent:
     def __repr__(self) -> str:
         return (
             f"MPCAgent(system={self.system.name}, horizon={self.horizon}x{self.spi} steps "
-            f"= {self.horizon * self.spi * self.dt:.2f} time units, replan_every={self.replan_every})"
+            f"= {self.horizon * self.spi * self.dt:.2f} time units, "
+            f"replan_every={self.replan_every})"
         )

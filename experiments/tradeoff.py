@@ -110,7 +110,7 @@ def _episode(env_id: str, make, duration: float, initial: float, target: float) 
     return metrics
 
 
-def _row(env_id: str, agent: str, setting: str, m: dict[str, Any], note: str = "") -> dict[str, Any]:
+def _row(env_id: str, agent: str, setting: str, m: dict[str, Any], note: str = "") -> dict:
     row = {
         "env_id": env_id,
         "agent": agent,
@@ -147,9 +147,12 @@ def scripted_points(env_id: str, eps_values: Sequence[float], initial: float, ta
                 target,
             )
         except ImportError as error:
-            return [{"env_id": env_id, "agent": "scripted", "setting": "-", "note": f"skipped: {error}"}]
+            note = f"skipped: {error}"
+            return [{"env_id": env_id, "agent": "scripted", "setting": "-", "note": note}]
         rows.append(_row(env_id, "scripted", f"eps={eps:g}", m))
-        print(f"  scripted eps={eps:g}: t={m['time_to_target']:.1f} effort={m['control_effort']:.3g}")
+        print(
+            f"  scripted eps={eps:g}: t={m['time_to_target']:.1f} effort={m['control_effort']:.3g}"
+        )
     return rows
 
 
@@ -208,13 +211,22 @@ def ppo_points(env_id: str, patterns, duration: float, initial: float, target: f
 
     rows = []
     for path in models:
-        label = f"{path.parent.name}/{path.name}" if path.parent.name != "checkpoints" else (
-            f"{path.parent.parent.name}/{path.stem}"
+        label = (
+            f"{path.parent.name}/{path.name}"
+            if path.parent.name != "checkpoints"
+            else (f"{path.parent.parent.name}/{path.stem}")
         )
         try:
-            m = _episode(env_id, lambda env, p=path: load_sb3_agent(p, env, algo="ppo"), duration, initial, target)
+            m = _episode(
+                env_id,
+                lambda env, p=path: load_sb3_agent(p, env, algo="ppo"),
+                duration,
+                initial,
+                target,
+            )
         except Exception as error:  # noqa: BLE001 - a broken checkpoint is a note, not a crash
-            rows.append({"env_id": env_id, "agent": "ppo", "setting": label, "note": f"failed: {error}"})
+            note = f"failed: {error}"
+            rows.append({"env_id": env_id, "agent": "ppo", "setting": label, "note": note})
             continue
         rows.append(_row(env_id, "ppo", label, m, note=str(path)))
         print(f"  ppo {label}: t={m['time_to_target']:.1f} effort={m['control_effort']:.3g}")
@@ -262,7 +274,7 @@ def write_markdown(rows: list[dict[str, Any]], path: Path, header: str) -> None:
         ("n_failures", "failed solves"),
     ]
     lines = [header, ""]
-    for env_id in ENV_IDS:
+    for env_id in [e for e in ENV_IDS if any(r["env_id"] == e for r in rows)]:
         env_rows = [r for r in rows if r["env_id"] == env_id and "time_to_target" in r]
         lines += [f"## {env_id}", ""]
         lines.append("| " + " | ".join(title for _, title in shown) + " |")
@@ -284,8 +296,9 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
     import matplotlib.pyplot as plt
 
     styles = {"scripted": ("o", "tab:blue"), "mpc": ("s", "tab:red"), "ppo": ("^", "tab:green")}
-    fig, axes = plt.subplots(1, len(ENV_IDS), figsize=(12, 4.8))
-    for ax, env_id in zip(axes, ENV_IDS):
+    env_ids = [e for e in ENV_IDS if any(r["env_id"] == e for r in rows)]
+    fig, axes = plt.subplots(1, len(env_ids), figsize=(6 * len(env_ids), 4.8), squeeze=False)
+    for ax, env_id in zip(axes[0], env_ids, strict=True):
         env_rows = [r for r in rows if r["env_id"] == env_id and "time_to_target" in r]
         finite = [r["time_to_target"] for r in env_rows if r["reached"]]
         top = max(finite + [r["duration"] for r in env_rows] + [1.0]) * 1.5
@@ -306,8 +319,13 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
                     edgecolors=color,
                     zorder=3,
                 )
-                ax.annotate(r["setting"], (x, max(y, 1e-2)), fontsize=7, xytext=(4, 3),
-                            textcoords="offset points")
+                ax.annotate(
+                    r["setting"],
+                    (x, max(y, 1e-2)),
+                    fontsize=7,
+                    xytext=(4, 3),
+                    textcoords="offset points",
+                )
             ax.scatter([], [], marker=marker, color=color, label=agent)
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -329,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--initial", type=float, default=0.2, help="initial speed on the RE")
     parser.add_argument("--target", type=float, default=0.4, help="target speed")
     parser.add_argument("--mpc-duration", type=float, default=None, help="MPC episode (time units)")
-    parser.add_argument("--ppo", nargs="*", default=None, help="globs of PPO run dirs or .zip files")
+    parser.add_argument("--ppo", nargs="*", default=None, help="globs of PPO run dirs or .zips")
     parser.add_argument("--envs", nargs="*", default=list(ENV_IDS), choices=ENV_IDS)
     parser.add_argument("--out", type=Path, default=RESULTS, help="output directory")
     args = parser.parse_args(argv)

@@ -1,4 +1,4 @@
-"""The MPC baseline (agents/mpc.py): model = the environment's system, reaches targets, fallbacks."""
+"""The MPC baseline (agents/mpc.py): model = the env's system, reaches targets, fallbacks."""
 
 from __future__ import annotations
 

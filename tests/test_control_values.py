@@ -165,22 +165,19 @@ def test_spectral_exponential_matches_expm_and_quadrature(X):
     tau = np.linspace(-6.0, 6.0, 7)
     for t, value in zip(tau, E(tau)):
         np.testing.assert_allclose(value, sl.expm(t * X), rtol=1e-10, atol=1e-11)
+    # reference: 160-point Gauss-Legendre with scipy's expm at every node
+    x, w = np.polynomial.legendre.leggauss(160)
+    s = PI * (x + 1.0)
     for reverse in (False, True):
+        nodes = np.array([sl.expm(0.7 * ((2 * PI - si_) if reverse else si_) * X) for si_ in s])
         for kind, f in (("sin", np.sin), ("cos", np.cos)):
             nu = np.array([0.0, 1.0, 2.5, 4.0])
             got = E.trig_integral(0.7, 2 * PI, nu, kind, reverse)
-            for k, w in enumerate(nu):
-                ref = si.quad_vec(
-                    lambda s, w=w: sl.expm(0.7 * ((2 * PI - s) if reverse else s) * X) * f(w * s),
-                    0.0,
-                    2 * PI,
-                    epsabs=1e-13,
-                    epsrel=1e-13,
-                )[0]
+            for k, freq in enumerate(nu):
+                ref = PI * np.einsum("s,sij->ij", w * f(freq * s), nodes)
                 np.testing.assert_allclose(got[k], ref, rtol=1e-9, atol=1e-10)
 
 
-@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
 def test_exponential_moments():
     a = np.array([0.0, 0.1j, 0.5 + 0.3j, 2j, -3.0, 1e-9, 0.99 / (2 * PI), 1.01 / (2 * PI)])
     T = 2 * PI

@@ -108,7 +108,7 @@ def errors(system: MechanicalSystem, eps: float, sigma: float, g0: Array, g: Arr
 
 
 def _check(system: MechanicalSystem, eps: float, sigma: float, rho: float, g0: Array, g: Array, xi: Array) -> None:
-    system.require(*ASSUMPTIONS)
+    system_data(system).require(system, ASSUMPTIONS)
     for name, value in (("eps", eps), ("sigma", sigma), ("rho", rho)):
         if not math.isfinite(value):
             raise ValueError(f"{name} must be finite, got {value}")
@@ -168,18 +168,18 @@ def change_speed_steps(
 
     # second half: -B mu = Ad_{exp(-2 pi sigma xi_re)} P_B(nu_error + eps^-2 log(g(0)^-1 g(2pi) exp(-2 pi sigma xi_re)))
     drift = G.log(G.inverse(g_start) @ g_mid @ G.exp(-TWO_PI * sigma * xi_re))
-    target = data.exp_ad.single(-TWO_PI * sigma) @ system.P_B(nu_error + drift / eps**2)
-    c, _ = system.split(target)
-    mu = -c
+    # P_B in the basis {b_i, xi_re} (Remark 9): v = B c + d xi_re -> P_B v = B c; Ad_{exp(-2 pi sigma
+    # xi_re)} maps span{b_i} to itself (Assumption 4) with matrix e^{-2 pi sigma M}
+    c = (data.basis_inv @ (nu_error + drift / eps**2))[:-1]
+    mu = -(data.exp_M.single(-TWO_PI * sigma) @ c)
     sigma_next = sigma + eps**2 * rho
     second = configuration_inversion(system, sigma_next, mu)
     g_end, xi_end = yield Segment(second.control(eps), TWO_PI, "configuration_inversion")
     g_end = np.array(g_end, dtype=float)
     xi_end = np.array(xi_end, dtype=float)
 
-    g0_next = G.mul_exp(
-        g0, (2.0 * TWO_PI * sigma + TWO_PI * eps**2 * rho) * xi_re + eps**2 * system.P_xi(nu_error)
-    )
+    d = float(data.basis_inv[-1] @ nu_error)  # P_xi(nu_error) = d xi_re
+    g0_next = G.mul_exp(g0, (2.0 * TWO_PI * sigma + TWO_PI * eps**2 * rho + eps**2 * d) * xi_re)
     xi_error_next, nu_error_next = errors(system, eps, sigma_next, g0_next, g_end, xi_end)
     return ChangeSpeedResult(
         eps=eps,

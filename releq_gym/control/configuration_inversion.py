@@ -10,7 +10,7 @@ With ``u^1 = 0`` and ``u^2 = F_{sigma Q}^{-1}[w^2]``, ``w^2(t) = e^{-sigma M t} 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,10 +40,22 @@ class ConfigurationInversion:
     u1: AnalyticSignal
     u2: AnalyticSignal
     B: Array
+    system: MechanicalSystem = field(repr=False, compare=False, default=None)
 
     def control(self, eps: float) -> AnalyticSignal:
         """``u = eps u^1 + eps^2 u^2 = eps^2 u^2``."""
-        return (eps * eps) * self.u2
+        # u2 = F^{-1}[w2] = (-sigma Q + X) e^{X t} p(t) + e^{X t} p_dot(t), X = -sigma M,
+        # p(t) = mu (1 - cos 2t) / (2 pi): two terms sharing one exponential
+        data = system_data(self.system)
+        c = (eps * eps / (2.0 * math.pi)) * self.mu
+        m = c.shape[0]
+        p = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([c, -c]))
+        p_dot = TrigSeries(np.array([2.0]), (2.0 * c)[None, :], np.zeros((1, m)))
+        X = -self.sigma * data.M
+        L = -self.sigma * data.Q + X
+        return (
+            L @ AnalyticSignal.exp_times(data.exp_M, -self.sigma, 0.0, p)
+        ) + AnalyticSignal.exp_times(data.exp_M, -self.sigma, 0.0, p_dot)
 
     def b2(self, t: Array) -> Array:
         """``b^2(t) = B u^2(t)``, shape ``(len(t), n)``."""
@@ -64,19 +76,19 @@ def configuration_inversion(system: MechanicalSystem, sigma: float, mu: Array) -
     Raises:
         ValueError: naming the failing assumption, or for bad ``sigma``/``mu``.
     """
-    system.require(*ASSUMPTIONS)
+    data = system_data(system)
+    data.require(system, ASSUMPTIONS)
     sigma = float(sigma)
     if not math.isfinite(sigma):
         raise ValueError(f"sigma must be finite, got {sigma}")
     mu = np.array(mu, dtype=float)
     if mu.shape != (system.m,) or not np.all(np.isfinite(mu)):
         raise ValueError(f"mu must be a finite vector of shape ({system.m},), got {mu!r}")
-    data = system_data(system)
     m = system.m
     # mu sin^2(t) / pi = mu (cos(0 t) - cos(2 t)) / (2 pi)
     half = (mu / (2.0 * math.pi))[None, :]
     series = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([half, -half]))
     w2 = AnalyticSignal.exp_times(data.exp_M, -sigma, 0.0, series)
-    u2 = F_Q_inverse(sigma * data.Q, w2)
+    u2 = F_Q_inverse(sigma * data.Q, w2, check=False)
     mu.setflags(write=False)
-    return ConfigurationInversion(sigma=sigma, mu=mu, w2=w2, u1=AnalyticSignal.zero(m), u2=u2, B=data.B)
+    return ConfigurationInversion(sigma=sigma, mu=mu, w2=w2, u1=AnalyticSignal.zero(m), u2=u2, B=data.B, system=system)

@@ -8,8 +8,8 @@ e^{s sigma ad_{xi_re}}`` in spectral form), so no quadrature is involved.
 
 Span tolerance (Remark 6): a candidate ``v`` counts as lying in ``span(V)`` when its Euclidean
 distance from ``span(V)`` is at most ``span_tol * scale_i`` with
-``scale_i = 2 pi |b_i| max_{s in {0, pi, 2 pi}} |Ad_{exp(s sigma xi_re)}|_2``, an upper bound on the
-size of such a vector. The default ``span_tol = 1e-8`` only discards vectors that are rounding
+``scale_i = 2 pi |b_i| |Ad|``, a bound on the
+size of such a vector (``|Ad|`` is taken as ``max(1, |Ad_{exp(2 pi sigma xi_re)}|_F)``). The default ``span_tol = 1e-8`` only discards vectors that are rounding
 noise or numerically negligible: a discarded component changes the first-order drift (8) by at
 most ``eps * span_tol`` relative, far below the ``O(eps^3)`` accuracy of the primitives. Near
 ``sigma = 0`` the test flips (planar body: ``alpha_21 = 1`` for ``sigma != 0``, ``0`` at
@@ -84,15 +84,6 @@ class ForcingFrequencies:
     span_tol: float
 
 
-def _residual_from_span(orthonormal: list[Array], v: Array) -> Array:
-    """``v`` minus its orthogonal projection on the span of the orthonormal vectors (Gram-Schmidt,
-    applied twice for stability)."""
-    for _ in range(2):
-        for q in orthonormal:
-            v = v - (q @ v) * q
-    return v
-
-
 def forcing_frequencies(
     system: MechanicalSystem, sigma: float, span_tol: float = DEFAULT_SPAN_TOL
 ) -> ForcingFrequencies:
@@ -120,29 +111,35 @@ def forcing_frequencies(
     K = r * m + m * (m - 1) // 2
     two_pi = 2.0 * math.pi
     E = data.exp_ad.trig_integral(sigma, two_pi, np.arange(1, K + 1), "sin")  # (K, n, n)
-    # max |Ad|_2 over s in {0, pi, 2 pi}, bounded by sqrt(|.|_1 |.|_inf) (cheap)
-    samples = np.abs(data.exp_ad(np.array([0.0, math.pi, two_pi]) * sigma))
-    Ad_norm = float(np.sqrt(samples.sum(axis=1).max(axis=1) * samples.sum(axis=2).max(axis=1)).max())
+    # the size of Ad_{exp(s sigma xi_re)} on [0, 2 pi]: Frobenius norm at s = 2 pi, at least 1
+    end = data.exp_ad.single(two_pi * sigma)
+    Ad_norm = max(1.0, math.sqrt(float((end * end).sum())))
     B = data.B
     alpha = np.zeros((m, r), dtype=int)
     A_matrix = np.zeros((n, r * m))
     free = list(range(1, K + 1))
-    column_norms = np.sqrt((B * B).sum(axis=0))
-    orthonormal: list[Array] = []
+    # candidates v(omega, i) = int Ad b_i sin(omega s) ds for all omega, i at once; the sequential
+    # selection of Definition 4 then runs on small Python lists (Gram-Schmidt, applied twice)
+    candidates = (E @ B).tolist()  # [omega - 1][a][i]
+    column_norms = np.sqrt((B * B).sum(axis=0)).tolist()
+    orthonormal: list[list[float]] = []
     for h in range(r):
         for i in range(m):
             if not free:
                 break
             omega = free[0]
-            v = E[omega - 1] @ B[:, i]
-            scale = two_pi * column_norms[i] * Ad_norm
-            residual = _residual_from_span(orthonormal, v)
-            distance = math.sqrt(float(residual @ residual))
-            if distance > span_tol * scale:
+            v = [row[i] for row in candidates[omega - 1]]
+            residual = v
+            for _ in range(2):
+                for q in orthonormal:
+                    dot = sum(x * y for x, y in zip(q, residual))
+                    residual = [x - dot * y for x, y in zip(residual, q)]
+            distance = math.sqrt(sum(x * x for x in residual))
+            if distance > span_tol * two_pi * column_norms[i] * Ad_norm:
                 alpha[i, h] = omega
                 A_matrix[:, i + h * m] = v
                 free.pop(0)
-                orthonormal.append(residual / distance)
+                orthonormal.append([x / distance for x in residual])
     beta = np.zeros((m, m), dtype=int)
     remaining = iter(free)
     for i in range(m):

@@ -51,6 +51,8 @@ def exponential_moments(a: Array, T: float, p_max: int) -> Array:
     a = np.asarray(a, dtype=complex)
     z = a * T
     small = np.abs(z) < 1.0
+    if p_max == 0 and not small.any():
+        return ((np.exp(z) - 1.0) / a)[None]
     out = np.empty((p_max + 1,) + a.shape, dtype=complex)
     large = ~small
     if large.any():
@@ -69,6 +71,11 @@ def exponential_moments(a: Array, T: float, p_max: int) -> Array:
         for q in range(p_max + 1):
             out[q][small] = values[:, q]
     return out
+
+
+_SIGNS = np.array([1.0, -1.0])[:, None, None]
+_SIN_WEIGHTS = np.array([1.0 / 2j, -1.0 / 2j])[:, None, None]
+_COS_WEIGHTS = np.array([0.5, 0.5], dtype=complex)[:, None, None]
 
 
 class SpectralExponential:
@@ -147,7 +154,7 @@ class SpectralExponential:
         self._power = np.array(powers, dtype=int)
         self._C = np.array(mats, dtype=complex).reshape(len(mats), k * k)
         self._p_max = int(self._power.max())
-        self._cols = np.arange(len(mats))[None, :]
+        self._power_f = self._power.astype(float)[None, :]
         # real fast path when every eigenvalue is real
         self._real = bool(np.all(np.abs(self._lambda.imag) == 0.0)) and bool(
             np.all(np.abs(self._C.imag) < 1e-300 + 1e-14 * max(1.0, np.abs(self._C).max()))
@@ -155,10 +162,6 @@ class SpectralExponential:
         if self._real:
             self._lambda_r = self._lambda.real.copy()
             self._C_r = self._C.real.copy()
-
-    @staticmethod
-    def _rows(count: int) -> Array:
-        return np.arange(count)[:, None]
 
     def __call__(self, tau: Array) -> Array:
         """``e^{tau X}`` for every entry of the 1-D array ``tau``: shape ``(len(tau), k, k)``."""
@@ -193,23 +196,22 @@ class SpectralExponential:
             raise ValueError(f"kind must be 'sin' or 'cos', got {kind!r}")
         nu = np.atleast_1d(np.asarray(nu, dtype=float))
         lam = kappa * self._lambda  # (K,)
-        # trig(nu s) = sum_{sign} w_sign e^{sign i nu s}
-        if kind == "sin":
-            weights = (1.0 / 2j, -1.0 / 2j)
+        # trig(nu s) = w_+ e^{i nu s} + w_- e^{-i nu s}
+        weights = _SIN_WEIGHTS if kind == "sin" else _COS_WEIGHTS  # (2, 1, 1)
+        signed = _SIGNS * nu[None, :, None]  # (2, F, 1)
+        if reverse:
+            # int e^{lam (T - s)} (T - s)^p e^{i sign nu s} ds = e^{i sign nu T} I_p(lam - i sign nu)
+            a = lam[None, None, :] - 1j * signed
+            weights = weights * np.exp(1j * T * signed)
         else:
-            weights = (0.5, 0.5)
-        total = np.zeros((nu.shape[0], self._lambda.shape[0]), dtype=complex)
-        for sign, weight in zip((1.0, -1.0), weights):
-            if reverse:
-                # int e^{lam (T - s)} (T - s)^p e^{i sign nu s} ds = e^{i sign nu T} I_p(lam - i sign nu)
-                a = lam[None, :] - 1j * sign * nu[:, None]
-                phase = np.exp(1j * sign * nu * T)[:, None]
-            else:
-                a = lam[None, :] + 1j * sign * nu[:, None]
-                phase = 1.0
-            moments = exponential_moments(a, T, self._p_max)  # (p, F, K)
-            picked = moments[self._power[None, :], self._rows(a.shape[0]), self._cols]
-            total += weight * phase * picked
-        total *= kappa ** self._power[None, :].astype(float)
+            a = lam[None, None, :] + 1j * signed
+        moments = exponential_moments(a, T, self._p_max)  # (p, 2, F, K)
+        if self._p_max == 0:
+            picked = moments[0]
+        else:
+            picked = np.take_along_axis(moments, self._power[None, None, None, :], axis=0)[0]
+        total = (weights * picked).sum(axis=0)
+        if self._p_max > 0:
+            total = total * kappa ** self._power_f
         k = self.size
         return (total @ self._C).real.reshape(nu.shape[0], k, k)

@@ -126,14 +126,58 @@ class AnalyticSignal:
                 terms.append(_Term(left, t.exponential, t.kappa, t.shift, t.series))
         return AnalyticSignal(self.dim, tuple(terms))
 
+    def simplified(self) -> AnalyticSignal:
+        """The same signal with fewer terms (cheaper to evaluate).
+
+        Purely trigonometric terms absorb their left factor into their coefficients and merge into
+        one series; terms sharing ``(X, kappa, shift)`` and left factor merge their series.
+        """
+        trig: list[TrigSeries] = []
+        groups: dict[tuple, list[_Term]] = {}
+        order: list[tuple] = []
+        for t in self.terms:
+            if t.exponential is None or t.kappa == 0.0:
+                series = t.series
+                if t.left is not None:
+                    series = TrigSeries(series.nu, series.sin @ t.left.T, series.cos @ t.left.T)
+                trig.append(series)
+                continue
+            key = (id(t.exponential), t.kappa, t.shift, None if t.left is None else t.left.tobytes())
+            if key not in groups:
+                groups[key] = []
+                order.append(key)
+            groups[key].append(t)
+        terms: list[_Term] = []
+        if trig:
+            merged = TrigSeries(
+                np.concatenate([p.nu for p in trig]),
+                np.vstack([p.sin for p in trig]),
+                np.vstack([p.cos for p in trig]),
+            )
+            terms.append(_Term(None, None, 0.0, 0.0, merged))
+        for key in order:
+            group = groups[key]
+            first = group[0]
+            merged = TrigSeries(
+                np.concatenate([t.series.nu for t in group]),
+                np.vstack([t.series.sin for t in group]),
+                np.vstack([t.series.cos for t in group]),
+            )
+            terms.append(_Term(first.left, first.exponential, first.kappa, first.shift, merged))
+        return AnalyticSignal(self.dim, tuple(terms))
+
     def __call__(self, t: Array | float) -> Array:
         scalar = np.ndim(t) == 0
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.zeros((t.shape[0], self.dim))
+        exponentials: dict[tuple, Array] = {}
         for term in self.terms:
             p = term.series(t)  # (T, k)
             if term.exponential is not None and term.kappa != 0.0:
-                E = term.exponential(term.kappa * (t + term.shift))  # (T, k, k)
+                key = (id(term.exponential), term.kappa, term.shift)
+                E = exponentials.get(key)
+                if E is None:
+                    E = exponentials[key] = term.exponential(term.kappa * (t + term.shift))
                 p = np.einsum("tij,tj->ti", E, p)
             out += p if term.left is None else p @ term.left.T
         return out[0] if scalar else out

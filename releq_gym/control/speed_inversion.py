@@ -14,7 +14,7 @@ first-order configuration drift.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -65,6 +65,7 @@ class SpeedInversion:
     residual_5: float
     residual_6: float
     B: Array
+    system: MechanicalSystem = field(repr=False, compare=False, default=None)
 
     @property
     def alpha(self) -> Array:
@@ -76,7 +77,17 @@ class SpeedInversion:
 
     def control(self, eps: float) -> AnalyticSignal:
         """``u = eps u^1 + eps^2 u^2`` on ``[0, 2 pi]`` (Proposition 2's input)."""
-        return eps * self.u1 + (eps * eps) * self.u2
+        # eps u1 = eps (-sigma Q w1 + w1_dot): one trigonometric series; eps^2 u2: one exponential term
+        a = self.w1_sine_amplitudes  # (K, m)
+        nu = np.arange(1.0, a.shape[0] + 1.0)
+        data = system_data_of(self)
+        trig = TrigSeries(nu, -eps * self.sigma * (a @ data.Q.T), eps * nu[:, None] * a)
+        constant = TrigSeries(
+            np.zeros(1), np.zeros((1, a.shape[1])), ((eps * eps / (2.0 * math.pi)) * (self.chi + self.z))[None, :]
+        )
+        return AnalyticSignal.trig(trig) + AnalyticSignal.exp_times(
+            data.exp_Q, self.sigma, -2.0 * math.pi, constant
+        )
 
     def b1(self, t: Array) -> Array:
         """``b^1(t) = B u^1(t)``, shape ``(len(t), n)``."""
@@ -85,6 +96,69 @@ class SpeedInversion:
     def b2(self, t: Array) -> Array:
         """``b^2(t) = B u^2(t)``, shape ``(len(t), n)``."""
         return self.u2(np.atleast_1d(t)) @ self.B.T
+
+
+@dataclass(frozen=True)
+class _SpeedTables:
+    """What Proposition 7 needs at one ``sigma`` independently of ``eta`` (cached per system)."""
+
+    frequencies: ForcingFrequencies
+    used: Array  # columns of calA with alpha != 0
+    A_used_pinv: Array | None
+    AdB: Array  # (K, n, m): int Ad sin(f s) ds @ B
+    FA_S: Array  # (2K+1, m, m, n): int e^{sigma A (2pi - s)} cos(v s) ds @ <b_j:b_k>
+    diff_matrix: Array  # (2K+1, K*K): cosine coefficients of sin(f s) sin(g s) products (x2)
+    pair_weights: Array  # (m, m): 1 for j < k, 1/2 for j = k, 0 for j > k
+    upper: Array  # (m, m): 1 for j < k
+
+
+_TABLE_LIMIT = 256
+
+
+def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _SpeedTables:
+    data = system_data(system)
+    key = (sigma, span_tol)
+    tables = data.tables.get(key)
+    if tables is not None:
+        return tables
+    freq = forcing_frequencies(system, sigma, span_tol)
+    n, m, K = system.n, system.m, freq.n_frequencies
+    used = freq.alpha.T.reshape(-1) != 0  # column order k + (h-1) m
+    if used.any():
+        A_used = freq.A_matrix[:, used]
+        A_used_pinv = np.linalg.solve(A_used.T @ A_used, A_used.T)  # columns independent (Def. 4)
+    else:
+        A_used_pinv = None
+    AdB = freq.Ad_sine_integrals @ data.B  # (K, n, m)
+    F_A = data.exp_A.trig_integral(sigma, 2.0 * math.pi, np.arange(2 * K + 1), "cos", reverse=True)
+    FA_S = np.einsum("vab,jkb->vjka", F_A, data.S)
+    constant = data.tables.get(("products", K, m))
+    if constant is None:
+        f = np.arange(1, K + 1)
+        diff = np.zeros((2 * K + 1, K, K))
+        ff, gg = np.meshgrid(f, f, indexing="ij")
+        np.add.at(diff, (np.abs(ff - gg), ff - 1, gg - 1), 1.0)
+        np.add.at(diff, (ff + gg, ff - 1, gg - 1), -1.0)
+        upper = np.triu(np.ones((m, m)), 1)
+        constant = data.tables[("products", K, m)] = (diff.reshape(2 * K + 1, K * K), upper + 0.5 * np.eye(m), upper)
+    tables = _SpeedTables(
+        frequencies=freq,
+        used=used,
+        A_used_pinv=A_used_pinv,
+        AdB=AdB,
+        FA_S=FA_S,
+        diff_matrix=constant[0],
+        pair_weights=constant[1],
+        upper=constant[2],
+    )
+    if len(data.tables) >= _TABLE_LIMIT:
+        data.tables.clear()
+    data.tables[key] = tables
+    return tables
+
+
+def system_data_of(result: SpeedInversion):  # noqa: ANN201
+    return system_data(result.system)
 
 
 def decompose_eta(system: MechanicalSystem, eta: Array) -> tuple[Array, Array, float]:
@@ -102,7 +176,8 @@ def decompose_eta(system: MechanicalSystem, eta: Array) -> tuple[Array, Array, f
     Z = np.zeros((m, m))
     for (j, k), value in zip(pairs, coefficients[m:]):
         Z[j, k] = value
-    residual = float(np.linalg.norm(Phi @ coefficients - eta)) / max(1.0, float(np.linalg.norm(eta)))
+    d = Phi @ coefficients - eta
+    residual = math.sqrt(float(d @ d)) / max(1.0, math.sqrt(float(eta @ eta)))
     return z, Z, residual
 
 
@@ -124,14 +199,14 @@ def speed_inversion(
         ValueError: naming the failing assumption, for bad ``sigma``/``eta``, or when (5) or (6)
             has no solution (relative residual above ``SOLVE_TOL``).
     """
-    system.require(*ASSUMPTIONS)
+    data = system_data(system)
+    data.require(system, ASSUMPTIONS)
     sigma = float(sigma)
     if not math.isfinite(sigma):
         raise ValueError(f"sigma must be finite, got {sigma}")
     eta = np.array(eta, dtype=float)
     if eta.shape != (system.n,) or not np.all(np.isfinite(eta)):
         raise ValueError(f"eta must be a finite vector of shape ({system.n},), got {eta!r}")
-    data = system_data(system)
     B, S, n, m = data.B, data.S, system.n, system.m
     two_pi = 2.0 * math.pi
 
@@ -142,7 +217,8 @@ def speed_inversion(
             f"(assumption 2), residual {residual_eta:.2e}"
         )
     lam = lambda_of_Z(Z)
-    freq = forcing_frequencies(system, sigma, span_tol)
+    tables = _speed_tables(system, sigma, span_tol)
+    freq = tables.frequencies
     K, r = freq.n_frequencies, freq.r
 
     # y_j(t) = sum_k lambda_jk sin(beta_jk t), as sine amplitudes on frequencies 1..K
@@ -153,14 +229,13 @@ def speed_inversion(
                 amplitudes[freq.beta[j, k] - 1, j] += lam[j, k]
 
     # (5): calA gamma = - int_0^{2pi} Ad_{exp(s sigma xi_re)} B y(s) ds, gamma_ih = 0 where alpha_ih = 0
-    rhs5 = -np.einsum("fab,bj,fj->a", freq.Ad_sine_integrals, B, amplitudes)
-    used = (freq.alpha.T.reshape(-1)) != 0  # column order k + (h-1) m
+    rhs5 = -np.einsum("faj,fj->a", tables.AdB, amplitudes)
     gamma_flat = np.zeros(r * m)
-    scale5 = two_pi * float(np.abs(B).max()) * max(1.0, float(np.abs(lam).max()))
-    if used.any():
-        solution, *_ = np.linalg.lstsq(freq.A_matrix[:, used], rhs5, rcond=None)
-        gamma_flat[used] = solution
-    residual_5 = float(np.linalg.norm(freq.A_matrix @ gamma_flat - rhs5)) / scale5
+    scale5 = two_pi * data.B_max * max(1.0, float(np.abs(lam).max()))
+    if tables.A_used_pinv is not None:
+        gamma_flat[tables.used] = tables.A_used_pinv @ rhs5
+    d = freq.A_matrix @ gamma_flat - rhs5
+    residual_5 = math.sqrt(float(d @ d)) / scale5
     if residual_5 > SOLVE_TOL:
         raise ValueError(
             f"Proposition 7 (5): the drift of y is not in the image of calA at sigma = {sigma} "
@@ -172,23 +247,18 @@ def speed_inversion(
             if freq.alpha[i, h] != 0:
                 amplitudes[freq.alpha[i, h] - 1, i] += gamma[i, h]
 
-    # (6): products w_j w_k as cosine series on frequencies 0..2K
-    cos_coef = np.zeros((2 * K + 1, m, m))
-    outer = 0.5 * np.einsum("fj,gk->fgjk", amplitudes, amplitudes)
-    f_index = np.arange(1, K + 1)
-    diff = np.abs(f_index[:, None] - f_index[None, :])
-    total = f_index[:, None] + f_index[None, :]
-    np.add.at(cos_coef, diff, outer)
-    np.add.at(cos_coef, total, -outer)
-    F_A = data.exp_A.trig_integral(sigma, two_pi, np.arange(2 * K + 1), "cos", reverse=True)
-    G = np.einsum("vjk,vab->jkab", cos_coef, F_A)  # int e^{sigma A (2pi - s)} w_j w_k ds
-    rhs6 = np.zeros(n)
-    for j in range(m):
-        rhs6 += 0.5 * G[j, j] @ S[j, j]
-        for k in range(j + 1, m):
-            rhs6 += (G[j, k] - two_pi * cos_coef[0, j, k] * np.eye(n)) @ S[j, k]
-    chi, *_ = np.linalg.lstsq(B, rhs6, rcond=None)
-    residual_6 = float(np.linalg.norm(B @ chi - rhs6)) / max(1.0, float(np.linalg.norm(rhs6)))
+    # (6): products w_j w_k as cosine series on frequencies 0..2K:
+    # sin(f s) sin(g s) = (cos((f - g) s) - cos((f + g) s)) / 2
+    outer = 0.5 * (amplitudes[:, None, :, None] * amplitudes[None, :, None, :])  # (f, g, j, k)
+    cos_coef = tables.diff_matrix @ outer.reshape(K * K, m * m)  # (2K+1, m*m)
+    # G[j, k] = int_0^{2pi} e^{sigma A (2pi - s)} w_j w_k ds  ->  contracted with <b_j:b_k>
+    FS = tables.FA_S  # (2K+1, m, m, n): F_A[v] @ S[j, k]
+    weights = cos_coef.reshape(-1, m, m) * tables.pair_weights[None]
+    rhs6 = np.einsum("vjk,vjka->a", weights, FS)
+    rhs6 -= two_pi * (cos_coef[0].reshape(m, m) * tables.upper).reshape(-1) @ S.reshape(m * m, n)
+    chi = data.B_pinv @ rhs6
+    d = B @ chi - rhs6
+    residual_6 = math.sqrt(float(d @ d)) / max(1.0, math.sqrt(float(rhs6 @ rhs6)))
     if residual_6 > SOLVE_TOL:
         raise ValueError(
             f"Proposition 7 (6): the right-hand side is not in span{{b_i}} (assumptions 2, 3), "
@@ -196,7 +266,7 @@ def speed_inversion(
         )
 
     w1 = AnalyticSignal.trig(TrigSeries.sines(np.arange(1, K + 1), amplitudes))
-    u1 = F_Q_inverse(sigma * data.Q, w1)
+    u1 = F_Q_inverse(sigma * data.Q, w1, check=False)
     constant = TrigSeries(np.zeros(1), np.zeros((1, m)), ((chi + z) / two_pi)[None, :])
     u2 = AnalyticSignal.exp_times(data.exp_Q, sigma, -two_pi, constant)
     eta.setflags(write=False)
@@ -216,4 +286,5 @@ def speed_inversion(
         residual_5=residual_5,
         residual_6=residual_6,
         B=B,
+        system=system,
     )

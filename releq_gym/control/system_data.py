@@ -10,7 +10,7 @@
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,6 +32,9 @@ class SystemData:
         Q, M: ``A_re B = B Q`` (Assumption 1), ``ad_{xi_re} B = B M`` (Assumption 4), or ``None``
             when the assumption fails; ``exp_Q``, ``exp_M`` their spectral forms.
         S: ``(m, m, n)`` with ``S[j, k] = <b_j : b_k>``.
+        B_pinv: the pseudoinverse of ``B``; B_max: ``max |B_ij|``.
+        basis_inv: the inverse of ``[b_1 .. b_m xi_re]`` (Remark 9; ``None`` unless m = n - 1 and
+            the standing assumption holds): ``v = B c + d xi_re`` with ``(c, d) = basis_inv @ v``.
         Phi: ``[B, -<b_j:b_k> (j < k)]``, the matrix of Proposition 7's decomposition of ``eta``;
             ``Phi_pinv`` its pseudoinverse.
     """
@@ -48,6 +51,18 @@ class SystemData:
     S: Array
     Phi: Array
     Phi_pinv: Array
+    B_pinv: Array
+    B_max: float
+    basis_inv: Array | None
+    #: per-speed tables of Proposition 7 (Definition 4 and the integrals of (5), (6)), by sigma
+    tables: dict = field(default_factory=dict, repr=False)
+    verified: set = field(default_factory=set, repr=False)
+
+    def require(self, system: MechanicalSystem, names: tuple[str, ...]) -> None:
+        """``system.require(*names)`` once per system (the report does not change)."""
+        if names not in self.verified:
+            system.require(*names)
+            self.verified.add(names)
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -80,6 +95,13 @@ def system_data(system: MechanicalSystem) -> SystemData:
             S=S,
             Phi=Phi,
             Phi_pinv=np.linalg.pinv(Phi),
+            B_pinv=np.linalg.pinv(B),
+            B_max=float(np.abs(B).max()),
+            basis_inv=(
+                np.linalg.inv(np.column_stack([B, system.xi_re]))
+                if report.holds("assumption_5", "standing")
+                else None
+            ),
         )
         _CACHE[system] = data
     return data

@@ -18,12 +18,13 @@ from .signals import AnalyticSignal
 Array = np.ndarray
 
 
-def F_Q_inverse(Q: Array, w: AnalyticSignal) -> AnalyticSignal:
+def F_Q_inverse(Q: Array, w: AnalyticSignal, check: bool = True) -> AnalyticSignal:
     """Lemma 3: ``u = F_Q^{-1}[w] = -Q w + w_dot`` (exact: ``w`` is analytic).
 
     Args:
         Q: ``(m, m)`` matrix (pass ``sigma * Q`` for ``F_{sigma Q}``).
         w: an analytic signal with ``w(0) = 0``.
+        check: verify ``w(0) = 0`` (callers that build ``w`` from sines may skip it).
 
     Returns:
         The analytic signal ``u``.
@@ -34,6 +35,8 @@ def F_Q_inverse(Q: Array, w: AnalyticSignal) -> AnalyticSignal:
     Q = np.asarray(Q, dtype=float)
     if Q.shape != (w.dim, w.dim):
         raise ValueError(f"Q must be ({w.dim}, {w.dim}), got {Q.shape}")
+    if not check:
+        return (-Q) @ w + w.derivative()
     w0 = w(0.0)
     if np.abs(w0).max(initial=0.0) > 1e-12 * max(1.0, float(np.abs(w(1.0)).max(initial=0.0))):
         raise ValueError(f"Lemma 3: F_Q maps onto signals with w(0) = 0, got w(0) = {w0.tolist()}")

@@ -1,0 +1,258 @@
+"""The paper's ``speed_control`` (Proposition 11) as a scripted full-state-feedback agent.
+
+:class:`SpeedControlAgent` drives exactly the code of the continuous-time reference
+(:func:`releq_gym.control.change_speed_steps`, Proposition 10) through a *plan/measure state
+machine*: the primitive generator yields a segment ("apply this analytic control for ``2 pi``");
+the agent samples it once, at the midpoints of the segment's environment steps (``steps_per_period``
+of them), returns one sample per :meth:`SpeedControlAgent.act`, and when the segment is over sends
+the measured ``(info["g"], info["xi"])`` back to the generator, which answers with the next segment
+(or finishes the primitive, after which the next one starts from the same measurement).
+
+What the agent reads: ``info["g"]``, ``info["xi"]``, ``info["g_ref"]`` (the reference
+configuration ``g0`` of Proposition 10 at reset), ``info["target_speed"]``, ``info["t"]`` (to
+check that it is called once per step) and the documented attributes ``env.unwrapped.system``,
+``dt``, ``max_force``. Nothing private.
+
+Sampling: each action is the control's value at the midpoint of its step divided by
+``max_force`` (``sampling="midpoint"``, default), or its average over the step (``"average"``,
+4-point Gauss-Legendre per step). The value at the step's start would be about 100x worse
+(``shared/design/ALGORITHM_NOTES.md`` sec. 5).
+
+rho: a number runs Proposition 11 with that ``rho`` in every primitive. ``rho=None`` chooses, at the
+start of each primitive ``k``, ``rho_k = clip((target - sigma_k) / eps^2, -rho_max, rho_max)`` with
+``rho_max = 2`` by default, so the reference speed reaches the target exactly after
+``ceil(|target - sigma_1| / (eps^2 rho_max))`` primitives and then holds it (``rho = 0``, which
+stabilises the motion along the relative equilibrium). ``sigma_1`` is the measured speed at reset.
+At ``eps = 0.1`` and ``rho_max = 2`` the speed changes by at most ``0.02`` per primitive (``4 pi``).
+
+:class:`SpeedControlPolicy` is the adapter for SB3's ``evaluate_policy``: ``predict(obs, state,
+episode_start, deterministic)`` reads the same information through the environments' public
+accessor ``controller_state()`` (``docs/CONTRACT.md``), one agent per sub-environment.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from releq_gym.control import ChangeSpeedResult, Segment, change_speed_steps
+
+__all__ = ["DEFAULT_RHO_MAX", "SpeedControlAgent", "SpeedControlPolicy"]
+
+#: Bound on |rho| when rho is chosen per primitive (rho=None).
+DEFAULT_RHO_MAX: float = 2.0
+
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+
+
+class SpeedControlAgent:
+    """Proposition 11's ``speed_control`` acting in ``ReleqPlanarBody-v0`` / ``ReleqSatellite-v0``.
+
+    Args:
+        env: the environment (wrapped or not); reads ``env.unwrapped.system``, ``dt``, ``max_force``.
+        epsilon: ``eps`` of Propositions 10-11 (``0 < eps < 1``).
+        rho: a fixed ``rho`` for every primitive, or ``None`` to steer towards
+            ``info["target_speed"]`` with ``|rho| <= rho_max`` and then hold (``rho = 0``).
+        rho_max: the bound on ``|rho|`` when ``rho is None`` (default :data:`DEFAULT_RHO_MAX`).
+        sampling: ``"midpoint"`` (default) or ``"average"``.
+
+    Attributes:
+        primitives: the :class:`~releq_gym.control.ChangeSpeedResult` of each finished primitive.
+        sigma: the current reference speed ``sigma_k``; ``g0``: the reference configuration.
+        peak_force: the largest ``|u_i|`` the agent has commanded this episode.
+        saturated_steps: how many commanded actions had a component beyond ``[-1, 1]`` (clipped).
+
+    Raises:
+        ValueError: for bad parameters, or when ``2 pi / dt`` is not an integer (the primitive's
+            halves must consist of whole steps).
+    """
+
+    def __init__(
+        self,
+        env: Any,
+        epsilon: float = 0.1,
+        rho: float | None = None,
+        rho_max: float = DEFAULT_RHO_MAX,
+        sampling: str = "midpoint",
+    ) -> None:
+        base = env.unwrapped
+        self.system = base.system
+        self.dt = float(base.dt)
+        self.max_force = float(base.max_force)
+        self.epsilon = float(epsilon)
+        if not (0.0 < self.epsilon < 1.0):
+            raise ValueError(f"epsilon must lie in (0, 1), got {epsilon!r}")
+        if rho is not None and not math.isfinite(float(rho)):
+            raise ValueError(f"rho must be a finite number or None, got {rho!r}")
+        self.rho = None if rho is None else float(rho)
+        if not (rho_max > 0.0 and math.isfinite(rho_max)):
+            raise ValueError(f"rho_max must be positive, got {rho_max!r}")
+        self.rho_max = float(rho_max)
+        if sampling not in ("midpoint", "average"):
+            raise ValueError(f"sampling must be 'midpoint' or 'average', got {sampling!r}")
+        self.sampling = sampling
+        ratio = 2.0 * math.pi / self.dt
+        steps = int(round(ratio))
+        if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
+            raise ValueError(f"2 pi / dt must be an integer number of steps, got {ratio}")
+        self.steps_per_half = steps
+        k = np.arange(steps)
+        if sampling == "midpoint":
+            self._tau = (k + 0.5) * self.dt
+        else:
+            self._tau = ((k[:, None] + 0.5 * (1.0 + _GAUSS_NODES[None, :])) * self.dt).reshape(-1)
+        self._generator: Any = None
+        self._actions: list[np.ndarray] = []
+        self._t_tol = 0.25 * self.dt
+        self._index = steps
+        self._step = 0
+        self._t0 = 0.0
+        self.primitives: list[ChangeSpeedResult] = []
+        self.sigma = 0.0
+        self.g0 = np.eye(self.system.group.matrix_dim)
+        self.target_speed = 0.0
+        self.peak_force = 0.0
+        self.saturated_steps = 0
+
+    # ------------------------------------------------------------------ agent interface
+    def reset(self, obs: np.ndarray, info: dict[str, Any]) -> None:
+        """Start an episode from the measured state in ``info``."""
+        g, xi = np.asarray(info["g"], dtype=float), np.asarray(info["xi"], dtype=float)
+        self.g0 = np.array(info["g_ref"], dtype=float)
+        self.sigma = self.system.speed(xi)
+        self.target_speed = float(info["target_speed"])
+        self.primitives = []
+        self.peak_force = 0.0
+        self.saturated_steps = 0
+        self._step = 0
+        self._t0 = float(info["t"])
+        self._start_primitive(g, xi)
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The action for the step that starts at the state in ``info`` (float32, in ``[-1, 1]``)."""
+        index = self._index
+        if index == self.steps_per_half:
+            # a segment boundary: check the clock, measure, plan the next segment
+            if self._generator is None:
+                raise RuntimeError("call reset(obs, info) before act()")
+            expected = self._t0 + self._step * self.dt
+            if abs(float(info["t"]) - expected) > self._t_tol:
+                raise RuntimeError(
+                    f"act() must be called once per environment step after reset(): info['t'] = "
+                    f"{info['t']}, expected {expected}"
+                )
+            self._measure(np.asarray(info["g"], dtype=float), np.asarray(info["xi"], dtype=float))
+            index = 0
+        self._index = index + 1
+        self._step += 1
+        return self._actions[index]
+
+    # ------------------------------------------------------------------ the state machine
+    def choose_rho(self) -> float:
+        """``rho`` for the primitive about to start (fixed, or steering to the target)."""
+        if self.rho is not None:
+            return self.rho
+        gap = self.target_speed - self.sigma
+        if abs(gap) <= 1e-12:
+            return 0.0
+        return float(np.clip(gap / self.epsilon**2, -self.rho_max, self.rho_max))
+
+    def _start_primitive(self, g: np.ndarray, xi: np.ndarray) -> None:
+        rho = self.choose_rho()
+        self._generator = change_speed_steps(self.system, self.epsilon, self.sigma, rho, self.g0, g, xi)
+        self._load(next(self._generator))
+
+    def _measure(self, g: np.ndarray, xi: np.ndarray) -> None:
+        try:
+            self._load(self._generator.send((g, xi)))
+        except StopIteration as stop:
+            result: ChangeSpeedResult = stop.value
+            self.primitives.append(result)
+            self.sigma = result.sigma_next
+            if self.rho is None and abs(self.sigma - self.target_speed) <= 1e-12:
+                self.sigma = self.target_speed
+            self.g0 = result.g0_next
+            self._start_primitive(g, xi)
+
+    def _load(self, segment: Segment) -> None:
+        u = segment.control(self._tau)
+        if self.sampling == "average":
+            u = 0.5 * np.einsum("snm,n->sm", u.reshape(self.steps_per_half, 4, -1), _GAUSS_WEIGHTS)
+        peak = float(np.abs(u).max())
+        self.peak_force = max(self.peak_force, peak)
+        actions = u / self.max_force
+        self.saturated_steps += int((np.abs(actions) > 1.0).any(axis=1).sum())
+        # one row view per step (returned by act; never reused)
+        self._actions = list(np.clip(actions, -1.0, 1.0).astype(np.float32))
+        self._index = 0
+
+
+class _AttributeView:
+    """``system``, ``dt``, ``max_force`` read from a VecEnv's first sub-environment."""
+
+    def __init__(self, venv: Any) -> None:
+        self.system, self.dt, self.max_force = (
+            venv.get_attr(name, [0])[0] for name in ("system", "dt", "max_force")
+        )
+
+    @property
+    def unwrapped(self) -> _AttributeView:
+        return self
+
+
+class SpeedControlPolicy:
+    """SB3-style adapter: ``predict(obs, state=None, episode_start=None, deterministic=True)``.
+
+    Bound to one environment: a Gymnasium env (single observations) or an SB3 ``VecEnv`` (batched
+    observations, as ``evaluate_policy`` passes). The full state comes from the environments'
+    public accessor ``controller_state()`` (the ``info`` dict of the latest reset/step, see
+    ``docs/CONTRACT.md``), via ``env.unwrapped`` or ``VecEnv.env_method``. One
+    :class:`SpeedControlAgent` per sub-environment; an episode (re)starts where ``episode_start``
+    is true or ``info["t"] == 0``.
+
+    Args:
+        env: the environment or VecEnv the policy acts in.
+        **kwargs: passed to :class:`SpeedControlAgent` (``epsilon``, ``rho``, ...).
+    """
+
+    def __init__(self, env: Any, **kwargs: Any) -> None:
+        self.env = env
+        self.is_vec = hasattr(env, "env_method") and hasattr(env, "num_envs")
+        if self.is_vec:
+            view = _AttributeView(env)
+            self.agents = [SpeedControlAgent(view, **kwargs) for _ in range(env.num_envs)]
+        else:
+            self.agents = [SpeedControlAgent(env, **kwargs)]
+        self._started = [False] * len(self.agents)
+
+    def _states(self) -> list[dict[str, Any]]:
+        if self.is_vec:
+            return list(self.env.env_method("controller_state"))
+        return [self.env.unwrapped.controller_state()]
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for the current observations (the policy is deterministic either way)."""
+        obs = np.asarray(observation)
+        batched = self.is_vec or obs.ndim == 2
+        obs = obs.reshape(len(self.agents), -1)
+        actions = []
+        for i, (agent, info) in enumerate(zip(self.agents, self._states())):
+            start = (
+                not self._started[i]
+                or (episode_start is not None and bool(np.asarray(episode_start).reshape(-1)[i]))
+                or float(info["t"]) == 0.0
+            )
+            if start:
+                agent.reset(obs[i], info)
+                self._started[i] = True
+            actions.append(agent.act(obs[i], info))
+        out = np.stack(actions)
+        return (out if batched else out[0]), state

@@ -205,7 +205,7 @@ def _print_table(episodes: list[dict[str, float]], summary: dict[str, float], ar
         table.add_column(title, justify="right")
     for episode in episodes:
         table.add_row(*(_fmt(fmt, episode.get(key, math.nan)) for key, _t, fmt in _COLUMNS))
-    console = Console()
+    console = Console(width=None if sys.stdout.isatty() else 160)
     console.print(table)
     console.print(
         f"mean return {summary['return_mean']:.4g} ± {summary['return_std']:.2g} (std); "

@@ -7,6 +7,8 @@ evaluation: {episodes: 2, seed: 0}
 agents:
   - name: zero
   - name: random
+  - name: scripted
+    kwargs: {epsilon: 0.1}
   - name: ppo
     seeds: [0, 1]
     timesteps: 512

@@ -11,6 +11,12 @@ environment id:
 * the agent's own cost per step (episode with agent minus episode with zero actions, per step).
 
 Every episode goes through ``gym.make`` (default wrappers).
+
+``--range`` also measures what the force bound and the reward threshold need: the scripted agent's
+peak ``|u|`` at ``eps = 0.1`` (``rho`` chosen per primitive, ``|rho| <= 2``) over a grid of initial
+and target speeds covering the default range ``[0.2, 0.4]`` (steps of 0.025, both ends included),
+as a fraction of the environment's ``max_force``, and its mean return over ``--episodes`` default
+episodes (seeds ``10_000 + k``, the first evaluation seeds of ``agents.evaluation``).
 """
 
 from __future__ import annotations
@@ -63,9 +69,54 @@ def build_cost(system, repeats: int) -> float:  # noqa: ANN001
     return statistics.median(times)
 
 
+def measure_range(env_id: str, episodes: int, grid_step: float = 0.025) -> dict[str, float]:
+    """Peak |u| over the default speed grid and the mean return over default episodes."""
+    env = gym.make(env_id)
+    agent = SpeedControlAgent(env, epsilon=0.1)
+    grid = np.round(np.arange(0.2, 0.4 + 1e-9, grid_step), 6)
+    peak, worst_final = 0.0, 0.0
+    saturated = 0
+    for initial in grid:
+        for target in grid:
+            obs, info = env.reset(seed=0, options={"initial_speed": initial, "target_speed": target})
+            agent.reset(obs, info)
+            while True:
+                obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
+                if terminated or truncated:
+                    break
+            peak = max(peak, agent.peak_force)
+            saturated += agent.saturated_steps
+            worst_final = max(worst_final, abs(info["speed"] - info["target_speed"]))
+    returns = []
+    for k in range(episodes):
+        obs, info = env.reset(seed=10_000 + k)
+        agent.reset(obs, info)
+        total = 0.0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
+            total += reward
+            if terminated or truncated:
+                break
+        returns.append(total)
+    max_force = env.unwrapped.max_force
+    env.close()
+    return {
+        "max_force": max_force,
+        "peak_force": peak,
+        "peak_fraction": peak / max_force,
+        "saturated_steps": saturated,
+        "worst_final_speed_error": worst_final,
+        "mean_return": float(np.mean(returns)),
+        "min_return": float(np.min(returns)),
+        "std_return": float(np.std(returns)),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repeats (checks that it runs)")
+    parser.add_argument("--range", action="store_true", help="also measure peak |u| and mean return")
+    parser.add_argument("--episodes", type=int, default=50, help="default episodes for the mean return")
     args = parser.parse_args(argv)
     repeats = 3 if args.quick else 15
     failed = False
@@ -90,6 +141,17 @@ def main(argv: list[str] | None = None) -> int:
         )
         env.close()
     print(f"target: agent episode <= {TARGET_RATIO}x zero-action episode: {'FAIL' if failed else 'ok'}")
+    if args.range:
+        print("\nscripted agent, eps = 0.1, |rho| <= 2, speeds 0.2..0.4 (grid 0.025):")
+        for env_id in IDS:
+            m = measure_range(env_id, 3 if args.quick else args.episodes)
+            print(
+                f"{env_id:<22} peak |u| {m['peak_force']:.4f} = {100 * m['peak_fraction']:.1f}% of "
+                f"max_force {m['max_force']:g} (saturated steps {m['saturated_steps']}); worst final "
+                f"|speed - target| {m['worst_final_speed_error']:.1e}; return over default episodes: "
+                f"mean {m['mean_return']:.3f}, min {m['min_return']:.3f}, std {m['std_return']:.3f}"
+            )
+            failed |= m["peak_fraction"] > 0.8
     return 1 if failed else 0
 
 

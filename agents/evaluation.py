@@ -352,14 +352,30 @@ def evaluate(
 
     Returns:
         The per-episode metrics.
+
+    Before the first episode the environment is reset and stepped once with zero action (a
+    warm-up for compiled kernels); every episode then starts from ``env.reset(seed=seed)``.
     """
     result = EvaluationResult(agent=agent_name, env_id=env_id or _env_id(env))
+    seeds = list(seeds)
+    if seeds:
+        _warm_up(env, seeds[0], options)
     for k, seed in enumerate(seeds):
         metrics = run_episode(env, agent, seed, options=options, speed_tolerance=speed_tolerance)
         result.episodes.append(metrics)
         if progress is not None:
             progress(k, metrics)
     return result
+
+
+def _warm_up(env: gym.Env, seed: int, options: Mapping[str, Any] | None) -> None:
+    """One reset and one zero-action step, so that compiling kernels (numba) on first use is not
+    charged to the first episode's ``wall_per_time_unit``. Episodes reset with their own seed
+    afterwards, so the results do not depend on it."""
+    env.reset(seed=seed, options=dict(options) if options else None)
+    space = env.action_space
+    if isinstance(space, gym.spaces.Box):
+        env.step(np.zeros(space.shape, dtype=space.dtype))
 
 
 def _env_id(env: gym.Env) -> str:

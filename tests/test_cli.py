@@ -84,7 +84,8 @@ def test_train_writes_model_stats_config_and_logs(trained: Path) -> None:
     config = yaml.safe_load((trained / "config.yml").read_text())
     assert config["algo"] == "ppo" and config["env_id"] == ENV and config["seed"] == 0
     assert config["hyperparams"]["n_steps"] == 128  # the override, as used
-    assert config["hyperparams"]["gamma"] == 0.999  # from experiments/hyperparams/ppo.yml
+    file = yaml.safe_load((ROOT / "experiments" / "hyperparams" / "ppo.yml").read_text())
+    assert config["hyperparams"]["gamma"] == file[ENV]["gamma"]  # the rest from the file
     assert config["env_kwargs"]["duration"] == pytest.approx(8 * math.pi)
     assert "stable_baselines3" in config["versions"] and "torch" in config["versions"]
     assert len(config["git_commit"]) == 40

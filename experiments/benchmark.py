@@ -319,9 +319,9 @@ def load_config(path: str | os.PathLike[str], check_envs: bool = True) -> Benchm
 
 
 def plan_runs(config: BenchmarkConfig) -> list[RunSpec]:
-    """Every (agent, env, seed) cell of the grid, agents without training first."""
+    """Every (agent, env, seed) cell of the grid, in the config's order of agents."""
     runs: list[RunSpec] = []
-    for agent in sorted(config.agents, key=lambda a: a.trained):
+    for agent in config.agents:
         for env_id in config.envs:
             for seed in agent.seeds if agent.trained else (None,):
                 runs.append(

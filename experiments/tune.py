@@ -11,8 +11,9 @@ Usage::
     python -m experiments.tune --env ReleqSatellite-v0 --trials 12 --timesteps 60000 \\
         --out experiments/results/tune
 
-Budget actually used for ``experiments/hyperparams/ppo.yml``: see
-``experiments/results/tune/README.md`` (written by :func:`write_report`).
+:func:`write_report` writes ``trials_<env>.csv``, ``summary_<env>.json`` and ``best_<env>.yml``;
+the budget actually used for ``experiments/hyperparams/ppo.yml`` is stated in
+``experiments/results/tune/README.md``.
 """
 
 from __future__ import annotations

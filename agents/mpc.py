@@ -96,7 +96,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
         "max_iter": 100,
         "max_cpu_time": 2.0,
         "linear_solver": "mumps",
-        "warm_start_init_point": False,
+        "warm_start_init_point": True,
         "print_level": 0,
     },
 }
@@ -557,8 +557,7 @@ class MPCAgent:
             "ubg": 0.0,
         }
         if self.config["solver"].get("warm_start_init_point") and self._lam_g is not None:
-            args["lam_g0"] = self._lam_g
-            args["lam_x0"] = self._lam_x
+            args["lam_g0"], args["lam_x0"] = self._shifted_multipliers()
         start = time.perf_counter()
         try:
             result = self._solve(args)
@@ -585,6 +584,19 @@ class MPCAgent:
             self._seed_floor = abs(float(self._speed_row @ x0[: model.n]) - target)
         self._plan_start = self._step
         self._fallback_mode = False
+
+    def _shifted_multipliers(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last solve's multipliers shifted in time like the primal warm start."""
+        model = self._model
+        N, nx, m = model.N, model.nx, model.m
+        shift = min(max(0, (self._step - self._plan_start) // self.spi), N)
+        lam_g = self._lam_g.reshape(N + 1, nx)  # block 0: X_0 = x0; block k+1: shooting gap k
+        lam_g = np.vstack([lam_g[shift:], np.repeat(lam_g[-1:], shift, axis=0)])
+        lam_x = self._lam_x.copy()
+        k = nx * (N + 1)  # state bounds are infinite: their multipliers stay zero
+        lam_u = lam_x[k:].reshape(N, m)
+        lam_x[k:] = np.vstack([lam_u[shift:], np.repeat(lam_u[-1:], shift, axis=0)]).ravel()
+        return lam_g.ravel(), lam_x
 
     def _solve(self, args: dict) -> dict:
         """One IPOPT call (a separate method so tests can inject failures)."""

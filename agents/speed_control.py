@@ -161,7 +161,9 @@ class SpeedControlAgent:
 
     def _start_primitive(self, g: np.ndarray, xi: np.ndarray) -> None:
         rho = self.choose_rho()
-        self._generator = change_speed_steps(self.system, self.epsilon, self.sigma, rho, self.g0, g, xi)
+        self._generator = change_speed_steps(
+            self.system, self.epsilon, self.sigma, rho, self.g0, g, xi
+        )
         self._load(next(self._generator))
 
     def _measure(self, g: np.ndarray, xi: np.ndarray) -> None:

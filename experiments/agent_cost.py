@@ -78,7 +78,9 @@ def measure_range(env_id: str, episodes: int, grid_step: float = 0.025) -> dict[
     saturated = 0
     for initial in grid:
         for target in grid:
-            obs, info = env.reset(seed=0, options={"initial_speed": initial, "target_speed": target})
+            obs, info = env.reset(
+                seed=0, options={"initial_speed": initial, "target_speed": target}
+            )
             agent.reset(obs, info)
             while True:
                 obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
@@ -115,12 +117,18 @@ def measure_range(env_id: str, episodes: int, grid_step: float = 0.025) -> dict[
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repeats (checks that it runs)")
-    parser.add_argument("--range", action="store_true", help="also measure peak |u| and mean return")
-    parser.add_argument("--episodes", type=int, default=50, help="default episodes for the mean return")
+    parser.add_argument(
+        "--range", action="store_true", help="also measure peak |u| and mean return"
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=50, help="default episodes for the mean return"
+    )
     args = parser.parse_args(argv)
     repeats = 3 if args.quick else 15
     failed = False
-    print(f"{'env':<22}{'build/primitive':>17}{'zero ep':>11}{'agent ep':>11}{'ratio':>8}{'agent/step':>13}")
+    print(
+        f"{'env':<22}{'build/primitive':>17}{'zero ep':>11}{'agent ep':>11}{'ratio':>8}{'agent/step':>13}"
+    )
     for env_id in IDS:
         env = gym.make(env_id)
         agent = SpeedControlAgent(env, epsilon=0.1)
@@ -140,7 +148,9 @@ def main(argv: list[str] | None = None) -> int:
             f"{ratio:>7.2f}x{(scripted - zero) / steps * 1e6:>10.2f} us"
         )
         env.close()
-    print(f"target: agent episode <= {TARGET_RATIO}x zero-action episode: {'FAIL' if failed else 'ok'}")
+    print(
+        f"target: agent episode <= {TARGET_RATIO}x zero-action episode: {'FAIL' if failed else 'ok'}"
+    )
     if args.range:
         print("\nscripted agent, eps = 0.1, |rho| <= 2, speeds 0.2..0.4 (grid 0.025):")
         for env_id in IDS:

@@ -39,7 +39,12 @@ def test_sampled_agent_within_2x_of_continuous_reference(env_id):
     env = gym.make(env_id)
     agent = SpeedControlAgent(env, epsilon=0.1, rho=1.0)
     n_primitives = 4
-    run(env, agent, options={"initial_speed": 0.3, "target_speed": 0.3}, steps=n_primitives * 128 + 1)  # the last act() measures
+    run(
+        env,
+        agent,
+        options={"initial_speed": 0.3, "target_speed": 0.3},
+        steps=n_primitives * 128 + 1,
+    )  # the last act() measures
     system = env.unwrapped.system
     sampled = np.array(
         [np.linalg.norm(p.xi_end - p.sigma_next * system.xi_re) for p in agent.primitives]
@@ -48,7 +53,9 @@ def test_sampled_agent_within_2x_of_continuous_reference(env_id):
         system, 0.1, 1.0, n_primitives, 0.3, np.eye(3), 0.3 * system.xi_re, samples_per_period=0
     ).velocity_error()[1:]
     assert len(sampled) == n_primitives
-    np.testing.assert_allclose([p.sigma_next for p in agent.primitives], 0.3 + 0.01 * np.arange(1, 5))
+    np.testing.assert_allclose(
+        [p.sigma_next for p in agent.primitives], 0.3 + 0.01 * np.arange(1, 5)
+    )
     assert np.all(sampled <= 2.0 * reference), (sampled, reference)
     assert agent.saturated_steps == 0
     assert agent.peak_force < env.unwrapped.max_force

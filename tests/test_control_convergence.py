@@ -8,8 +8,6 @@ velocity error ``|xi(4 pi) - sigma* xi_re|`` and transverse pose error
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -55,7 +53,9 @@ def one_primitive(system, eps, rho, sigma, perturbed, rtol=1e-12):
         xi = sigma * system.xi_re + eps**2 * xi_error
     else:
         g, xi = g0, sigma * system.xi_re
-    result = speed_control(system, eps, rho, 1, sigma, g, xi, g0=g0, rtol=rtol, samples_per_period=0)
+    result = speed_control(
+        system, eps, rho, 1, sigma, g, xi, g0=g0, rtol=rtol, samples_per_period=0
+    )
     return result.velocity_error()[1], result.pose_error()[1]
 
 
@@ -97,8 +97,18 @@ def test_notes_table_values():
     for name, (velocity_ref, pose_ref) in expected.items():
         system = SYSTEMS[name]
         for k, eps in enumerate(EPS):
-            result = speed_control(system, eps, 1.0, 3, 0.2, system.group.identity(), 0.2 * system.xi_re,
-                                   samples_per_period=0, rtol=1e-11, atol=1e-12)
+            result = speed_control(
+                system,
+                eps,
+                1.0,
+                3,
+                0.2,
+                system.group.identity(),
+                0.2 * system.xi_re,
+                samples_per_period=0,
+                rtol=1e-11,
+                atol=1e-12,
+            )
             velocity = result.velocity_error()[1:]
             # every primitive, within the two digits of the table (satellite: first primitive)
             check = velocity if name == "planar" else velocity[:1]
@@ -123,8 +133,18 @@ def test_errors_do_not_accumulate(name, rho, sigma0, xi0):
     primitive started exactly on the relative equilibrium at the same speed."""
     system = SYSTEMS[name]
     eps = 0.1
-    result = speed_control(system, eps, rho, 50, sigma0, system.group.identity(), xi0,
-                           samples_per_period=0, rtol=1e-11, atol=1e-12)
+    result = speed_control(
+        system,
+        eps,
+        rho,
+        50,
+        sigma0,
+        system.group.identity(),
+        xi0,
+        samples_per_period=0,
+        rtol=1e-11,
+        atol=1e-12,
+    )
     np.testing.assert_allclose(result.sigma[-1], sigma0 + 50 * eps**2 * rho)
     velocity, pose = result.velocity_error()[1:], result.pose_error()[1:]
     for k in range(50):

@@ -82,14 +82,25 @@ def test_example12_at_sigma_zero_all_alpha_vanish():
 
 @pytest.mark.parametrize(
     "sigma,alpha21,beta12",
-    [(0.0, 0, 1), (1e-13, 0, 1), (-1e-13, 0, 1), (1e-6, 1, 2), (-1e-6, 1, 2), (1e-3, 1, 2), (0.5, 1, 2)],
+    [
+        (0.0, 0, 1),
+        (1e-13, 0, 1),
+        (-1e-13, 0, 1),
+        (1e-6, 1, 2),
+        (-1e-6, 1, 2),
+        (1e-3, 1, 2),
+        (0.5, 1, 2),
+    ],
 )
 def test_span_tolerance_small_sigma(sigma, alpha21, beta12):
     """Remark 6: the span test flips at |sigma| ~ span_tol; just above, alpha21 = 1 (and gamma21
     stays O(1), equal to -lambda21/2 at every sigma != 0)."""
     P = planar_body()
     freq = forcing_frequencies(P, sigma)
-    assert freq.alpha[1, 0] == alpha21 and freq.alpha[0, 0] == freq.alpha[0, 1] == freq.alpha[1, 1] == 0
+    assert (
+        freq.alpha[1, 0] == alpha21
+        and freq.alpha[0, 0] == freq.alpha[0, 1] == freq.alpha[1, 1] == 0
+    )
     assert freq.beta[0, 1] == beta12
     result = speed_inversion(P, sigma, [0, 0, 2.0])
     if alpha21:
@@ -124,7 +135,9 @@ def test_example13_general_inertia(J):
     <b1:b2> = (J2 - J1)/(J1 J2 J3) e3; M = [[0, -J1/J2], [J2/J1, 0]]."""
     J1, J2, J3 = J
     S = satellite(J)
-    np.testing.assert_allclose(S.A_re, [[0, (J2 - J3) / J1, 0], [(J3 - J1) / J2, 0, 0], [0, 0, 0]], atol=1e-14)
+    np.testing.assert_allclose(
+        S.A_re, [[0, (J2 - J3) / J1, 0], [(J3 - J1) / J2, 0, 0], [0, 0, 0]], atol=1e-14
+    )
     np.testing.assert_allclose(S.Q, [[0, (J2 - J3) / J2], [(J3 - J1) / J1, 0]], atol=1e-14)
     np.testing.assert_allclose(S.M, [[0, -J1 / J2], [J2 / J1, 0]], atol=1e-14)
     np.testing.assert_allclose(
@@ -184,8 +197,15 @@ def test_exponential_moments():
     moments = exponential_moments(a, T, 3)
     for i, value in enumerate(a):
         for p in range(4):
-            ref = si.quad(lambda s: (s**p * np.exp(value * s)).real, 0, T, epsabs=1e-13, limit=200)[0]
-            ref += 1j * si.quad(lambda s: (s**p * np.exp(value * s)).imag, 0, T, epsabs=1e-13, limit=200)[0]
+            ref = si.quad(lambda s: (s**p * np.exp(value * s)).real, 0, T, epsabs=1e-13, limit=200)[
+                0
+            ]
+            ref += (
+                1j
+                * si.quad(lambda s: (s**p * np.exp(value * s)).imag, 0, T, epsabs=1e-13, limit=200)[
+                    0
+                ]
+            )
             assert abs(moments[p, i] - ref) <= 1e-10 * max(1.0, abs(ref))
 
 
@@ -221,7 +241,9 @@ def test_controls_derivative_exact():
 
 # ----------------------------------------------------------------------------- assumptions
 def test_assumption_failures_are_named():
-    one_force = MechanicalSystem(SO3, np.diag([1.0, 2.0, 3.0]), np.eye(3)[:, :1], np.array([0, 0, 1.0]))
+    one_force = MechanicalSystem(
+        SO3, np.diag([1.0, 2.0, 3.0]), np.eye(3)[:, :1], np.array([0, 0, 1.0])
+    )
     with pytest.raises(ValueError, match="assumption 1"):
         speed_inversion(one_force, 0.3, np.zeros(3))
     with pytest.raises(ValueError, match="assumption 1"):

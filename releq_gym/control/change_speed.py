@@ -98,7 +98,9 @@ class ChangeSpeedResult:
     second: ConfigurationInversion
 
 
-def errors(system: MechanicalSystem, eps: float, sigma: float, g0: Array, g: Array, xi: Array) -> tuple[Array, Array]:
+def errors(
+    system: MechanicalSystem, eps: float, sigma: float, g0: Array, g: Array, xi: Array
+) -> tuple[Array, Array]:
     """``(xi_error, nu_error)`` of Proposition 10: ``xi = sigma xi_re + eps^2 xi_error``,
     ``g = g0 exp(eps^2 nu_error)``."""
     G = system.group
@@ -107,7 +109,9 @@ def errors(system: MechanicalSystem, eps: float, sigma: float, g0: Array, g: Arr
     return xi_error, nu_error
 
 
-def _check(system: MechanicalSystem, eps: float, sigma: float, rho: float, g0: Array, g: Array, xi: Array) -> None:
+def _check(
+    system: MechanicalSystem, eps: float, sigma: float, rho: float, g0: Array, g: Array, xi: Array
+) -> None:
     system_data(system).require(system, ASSUMPTIONS)
     for name, value in (("eps", eps), ("sigma", sigma), ("rho", rho)):
         if not math.isfinite(value):

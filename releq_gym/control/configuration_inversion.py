@@ -62,7 +62,9 @@ class ConfigurationInversion:
         return self.u2(np.atleast_1d(t)) @ self.B.T
 
 
-def configuration_inversion(system: MechanicalSystem, sigma: float, mu: Array) -> ConfigurationInversion:
+def configuration_inversion(
+    system: MechanicalSystem, sigma: float, mu: Array
+) -> ConfigurationInversion:
     """Proposition 8: ``configuration_inversion(sigma, mu) = (0, b^2)``.
 
     Args:
@@ -91,4 +93,6 @@ def configuration_inversion(system: MechanicalSystem, sigma: float, mu: Array) -
     w2 = AnalyticSignal.exp_times(data.exp_M, -sigma, 0.0, series)
     u2 = F_Q_inverse(sigma * data.Q, w2, check=False)
     mu.setflags(write=False)
-    return ConfigurationInversion(sigma=sigma, mu=mu, w2=w2, u1=AnalyticSignal.zero(m), u2=u2, B=data.B, system=system)
+    return ConfigurationInversion(
+        sigma=sigma, mu=mu, w2=w2, u1=AnalyticSignal.zero(m), u2=u2, B=data.B, system=system
+    )

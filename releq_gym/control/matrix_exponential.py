@@ -105,7 +105,8 @@ class SpectralExponential:
                 continue
             self._decompose(tol)
             last_error = max(
-                float(np.abs(self(np.array([s]))[0] - ref).max()) / max(1.0, float(np.abs(ref).max()))
+                float(np.abs(self(np.array([s]))[0] - ref).max())
+                / max(1.0, float(np.abs(ref).max()))
                 for s, ref in reference.items()
             )
             if last_error < 1e-10:
@@ -212,6 +213,6 @@ class SpectralExponential:
             picked = np.take_along_axis(moments, self._power[None, None, None, :], axis=0)[0]
         total = (weights * picked).sum(axis=0)
         if self._p_max > 0:
-            total = total * kappa ** self._power_f
+            total = total * kappa**self._power_f
         k = self.size
         return (total @ self._C).real.reshape(nu.shape[0], k, k)

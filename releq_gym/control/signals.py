@@ -142,7 +142,12 @@ class AnalyticSignal:
                     series = TrigSeries(series.nu, series.sin @ t.left.T, series.cos @ t.left.T)
                 trig.append(series)
                 continue
-            key = (id(t.exponential), t.kappa, t.shift, None if t.left is None else t.left.tobytes())
+            key = (
+                id(t.exponential),
+                t.kappa,
+                t.shift,
+                None if t.left is None else t.left.tobytes(),
+            )
             if key not in groups:
                 groups[key] = []
                 order.append(key)

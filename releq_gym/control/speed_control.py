@@ -94,7 +94,7 @@ class OdePlant:
         return self.g.copy(), self.xi.copy()
 
     def __call__(self, control: AnalyticSignal, duration: float) -> tuple[Array, Array]:
-        system, k, n = self.system, self._k, self.system.n
+        system, k = self.system, self._k
         hat = system.group.hat
         B = system.B
         velocity_rhs = system.velocity_rhs
@@ -109,7 +109,13 @@ class OdePlant:
         count = int(round(self.samples_per_period * duration / (2.0 * math.pi)))
         t_eval = np.linspace(0.0, duration, count + 1)[1:] if count > 0 else None
         sol = solve_ivp(
-            rhs, (0.0, duration), y0, method=self.method, rtol=self.rtol, atol=self.atol, t_eval=t_eval
+            rhs,
+            (0.0, duration),
+            y0,
+            method=self.method,
+            rtol=self.rtol,
+            atol=self.atol,
+            t_eval=t_eval,
         )
         if not sol.success:
             raise RuntimeError(f"OdePlant: solve_ivp failed: {sol.message}")
@@ -219,7 +225,11 @@ def speed_control(
     if isinstance(n_primitives, bool) or int(n_primitives) != n_primitives or n_primitives < 0:
         raise ValueError(f"n_primitives must be an integer >= 0, got {n_primitives!r}")
     N = int(n_primitives)
-    rhos = np.broadcast_to(np.asarray(rho, dtype=float), (N,)).copy() if np.ndim(rho) == 0 else np.asarray(rho, dtype=float)
+    rhos = (
+        np.broadcast_to(np.asarray(rho, dtype=float), (N,)).copy()
+        if np.ndim(rho) == 0
+        else np.asarray(rho, dtype=float)
+    )
     if rhos.shape != (N,) or not np.all(np.isfinite(rhos)):
         raise ValueError(f"rho must be a finite number or an array of {N} values, got {rho!r}")
     g = np.array(g, dtype=float)

@@ -83,7 +83,9 @@ class SpeedInversion:
         data = system_data_of(self)
         trig = TrigSeries(nu, -eps * self.sigma * (a @ data.Q.T), eps * nu[:, None] * a)
         constant = TrigSeries(
-            np.zeros(1), np.zeros((1, a.shape[1])), ((eps * eps / (2.0 * math.pi)) * (self.chi + self.z))[None, :]
+            np.zeros(1),
+            np.zeros((1, a.shape[1])),
+            ((eps * eps / (2.0 * math.pi)) * (self.chi + self.z))[None, :],
         )
         return AnalyticSignal.trig(trig) + AnalyticSignal.exp_times(
             data.exp_Q, self.sigma, -2.0 * math.pi, constant
@@ -122,7 +124,7 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
     if tables is not None:
         return tables
     freq = forcing_frequencies(system, sigma, span_tol)
-    n, m, K = system.n, system.m, freq.n_frequencies
+    m, K = system.m, freq.n_frequencies
     used = freq.alpha.T.reshape(-1) != 0  # column order k + (h-1) m
     if used.any():
         A_used = freq.A_matrix[:, used]
@@ -140,7 +142,11 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
         np.add.at(diff, (np.abs(ff - gg), ff - 1, gg - 1), 1.0)
         np.add.at(diff, (ff + gg, ff - 1, gg - 1), -1.0)
         upper = np.triu(np.ones((m, m)), 1)
-        constant = data.tables[("products", K, m)] = (diff.reshape(2 * K + 1, K * K), upper + 0.5 * np.eye(m), upper)
+        constant = data.tables[("products", K, m)] = (
+            diff.reshape(2 * K + 1, K * K),
+            upper + 0.5 * np.eye(m),
+            upper,
+        )
     tables = _SpeedTables(
         frequencies=freq,
         used=used,

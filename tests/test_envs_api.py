@@ -47,21 +47,28 @@ def test_registration_spec(env_id):
     assert isinstance(env.unwrapped, (PlanarBodyEnv, SatelliteEnv))
     assert env.unwrapped.max_episode_steps == 2048
     assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (8,)
-    assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
+    assert np.all(np.isfinite(env.observation_space.low)) and np.all(
+        np.isfinite(env.observation_space.high)
+    )
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
     assert releq_gym.__version__
 
 
 def test_make_with_module_prefix_without_prior_import():
-    code = "import gymnasium as gym; e = gym.make('releq_gym:ReleqSatellite-v0'); e.reset(seed=0); print('ok')"
-    out = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, timeout=300)
+    code = (
+        "import gymnasium as gym; e = gym.make('releq_gym:ReleqSatellite-v0'); "
+        "e.reset(seed=0); print('ok')"
+    )
+    out = subprocess.run(
+        [sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, timeout=300
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("ok")
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_time_limit_agrees_with_registered_max_episode_steps(env_id):
-    """The env's own truncation (round(duration/dt)) fires at the same step as gym.make's TimeLimit."""
+    """The env's own truncation (round(duration/dt)) fires at the same step as make's TimeLimit."""
     env = gym.make(env_id, max_force=1e-9)  # keeps the state on the equilibrium (no divergence)
     env.reset(seed=0)
     zero = np.zeros(2, np.float32)
@@ -107,14 +114,18 @@ def test_info_keys_and_attributes(env_id):
     assert INFO_KEYS <= set(info)
     assert info["g"].shape == (3, 3) and info["g_ref"].shape == (3, 3) and info["xi"].shape == (3,)
     assert info["force"].shape == (2,) and info["pose_error"].shape == (2,)
-    assert isinstance(reward, float) and isinstance(terminated, bool) and isinstance(truncated, bool)
+    assert (
+        isinstance(reward, float) and isinstance(terminated, bool) and isinstance(truncated, bool)
+    )
     raw = env.unwrapped
     w = raw.reward_weights
-    expected = -raw.dt * (w["speed"] * info["cost_speed"] + w["transverse"] * info["cost_transverse"]
-                          + w["pose"] * info["cost_pose"] + w["force"] * info["cost_force"])  # fmt: skip
+    terms = ("speed", "transverse", "pose", "force")
+    expected = -raw.dt * sum(w[k] * info["cost_" + k] for k in terms)
     assert math.isclose(reward, expected, rel_tol=1e-12, abs_tol=1e-15)
     assert math.isclose(info["t"], raw.dt)
-    np.testing.assert_allclose(info["force"], raw.max_force * np.clip(env.unwrapped._action[0], -1, 1))
+    np.testing.assert_allclose(
+        info["force"], raw.max_force * np.clip(env.unwrapped._action[0], -1, 1)
+    )
     for name in ("system", "dt", "max_force", "duration", "max_episode_steps"):
         with pytest.raises(AttributeError):
             setattr(raw, name, 1.0)
@@ -139,12 +150,16 @@ def test_speed_on_the_planar_body_is_not_v2():
 
 def test_pose_errors():
     env = gym.make("ReleqPlanarBody-v0").unwrapped
-    g = np.array([[math.cos(0.3), -math.sin(0.3), 0.7], [math.sin(0.3), math.cos(0.3), 5.0], [0, 0, 1]])
+    g = np.array(
+        [[math.cos(0.3), -math.sin(0.3), 0.7], [math.sin(0.3), math.cos(0.3), 5.0], [0, 0, 1]]
+    )
     env.reset(seed=0)
     env._state[0, 0:9] = g.ravel()  # heading 0.3, lateral offset 0.7, along-track 5 (not observed)
     env.step(np.zeros(2, np.float32))
     obs_info = env.controller_state()
-    assert abs(obs_info["pose_error"][0] - 0.3) < 0.05 and abs(obs_info["pose_error"][1] - 0.7) < 0.05
+    assert (
+        abs(obs_info["pose_error"][0] - 0.3) < 0.05 and abs(obs_info["pose_error"][1] - 0.7) < 0.05
+    )
     # exact check of the quotient: left-translating along the reference line does not change it
     from releq_gym.envs.task import COL_POSE, task_reset
 
@@ -170,8 +185,12 @@ def test_pose_errors():
             task_reset(c.code, c.params, sat._state, sat._obs, sat._active)
             tilt = sat._state[0, COL_POSE : COL_POSE + 2]
             a = R.T @ [0, 0, 1.0]
-            assert math.isclose(np.linalg.norm(tilt), math.acos(np.clip(a[2], -1, 1)), abs_tol=1e-12)
-            np.testing.assert_allclose(tilt, e[:2], atol=1e-12)  # exact for rotations about axes in the e1-e2 plane
+            assert math.isclose(
+                np.linalg.norm(tilt), math.acos(np.clip(a[2], -1, 1)), abs_tol=1e-12
+            )
+            np.testing.assert_allclose(
+                tilt, e[:2], atol=1e-12
+            )  # exact for rotations about axes in the e1-e2 plane
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -241,7 +260,12 @@ def test_bad_satellite_inertia(inertia, match):
     with pytest.raises(ValueError, match=match):
         gym.make("ReleqSatellite-v0", inertia=inertia)
     with pytest.raises(ValueError, match=match):
-        gym.make_vec("ReleqSatellite-v0", num_envs=2, vectorization_mode="vector_entry_point", inertia=inertia)
+        gym.make_vec(
+            "ReleqSatellite-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            inertia=inertia,
+        )
 
 
 def test_bad_reset_options():
@@ -301,10 +325,10 @@ def test_pickle_and_determinism(env_id):
 
     a = rollout(gym.make(env_id), 42)
     b = rollout(gym.make(env_id), 42)
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x, y)
     c = rollout(gym.make(env_id), 43)
-    assert not all(np.array_equal(x, y) for x, y in zip(a, c))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=True))
     env = gym.make(env_id, render_mode="rgb_array")
     env.reset(seed=1)
     env.step(env.action_space.sample())
@@ -341,11 +365,14 @@ def test_human_render_headless_subprocess_without_warnings():
     code = (
         "import gymnasium as gym, releq_gym\n"
         "for i in ('ReleqPlanarBody-v0', 'ReleqSatellite-v0'):\n"
-        "    e = gym.make(i, render_mode='human'); e.reset(seed=0); e.step(e.action_space.sample()); e.close()\n"
+        "    e = gym.make(i, render_mode='human'); e.reset(seed=0)\n"
+        "    e.step(e.action_space.sample()); e.close()\n"
         "print('ok')\n"
     )
-    env = {k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "DISPLAY", "WAYLAND_DISPLAY")}
-    out = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True, text=True,
-                         env=env, timeout=300)  # fmt: skip
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "DISPLAY", "WAYLAND_DISPLAY")
+    }
+    command = [sys.executable, "-W", "error", "-c", code]
+    out = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stderr.strip() == "", out.stderr

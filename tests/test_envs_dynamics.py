@@ -28,7 +28,7 @@ def test_zero_force_invariants_over_1e4_steps(env_id, substeps, tol):
         xi0 /= np.linalg.norm(xi0)
         _, info = env.reset(seed=0, options={"xi": xi0})
         g0 = info["g"]
-        for k in range(steps):
+        for _ in range(steps):
             _, _, terminated, truncated, info = env.step(zero)
             assert not terminated
         assert truncated
@@ -50,10 +50,16 @@ def test_long_random_rollouts_stay_in_the_observation_space(env_id, kw):
     rng = np.random.default_rng(2)
     ended = 0
     for k in range(2100):
-        a = rng.choice([-1.5, -1.0, 0.0, 1.0, 1.5], size=(n, 2)) if k % 2 else rng.uniform(-1, 1, (n, 2))
+        a = (
+            rng.choice([-1.5, -1.0, 0.0, 1.0, 1.5], size=(n, 2))
+            if k % 2
+            else rng.uniform(-1, 1, (n, 2))
+        )
         obs, rew, te, tr, info = vec.step(a)
         assert obs.dtype == np.float32
-        assert np.all(obs >= space.low) and np.all(obs <= space.high), obs[~np.all((obs >= space.low) & (obs <= space.high), axis=1)]
+        assert np.all(obs >= space.low) and np.all(obs <= space.high), obs[
+            ~np.all((obs >= space.low) & (obs <= space.high), axis=1)
+        ]
         assert np.all(np.isfinite(rew)) and np.all(rew <= 0.0)
         np.testing.assert_array_equal(te, info["diverged"])
         ended += int((te | tr).sum())
@@ -72,7 +78,7 @@ def test_long_random_rollouts_stay_in_the_observation_space(env_id, kw):
 def test_divergence_terminates_with_flag():
     env = gym.make("ReleqSatellite-v0", max_force=50.0, xi_limit=1.0)
     env.reset(seed=0)
-    for k in range(200):
+    for _ in range(200):
         obs, reward, terminated, truncated, info = env.step(np.ones(2, np.float32))
         if terminated:
             break
@@ -84,7 +90,7 @@ def test_divergence_terminates_with_flag():
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_returns_do_not_depend_on_steps_per_period(env_id):
-    """The reward is dt-scaled: a zero-action episode's return is (nearly) the same at 64 and 128."""
+    """The reward is dt-scaled: a zero-action episode's return is the same at 64 and 128."""
     returns = []
     for spp in (64, 128):
         env = gym.make(env_id, steps_per_period=spp, duration=8 * math.pi, max_episode_steps=-1,
@@ -106,6 +112,6 @@ def test_relative_equilibrium_is_a_fixed_point_of_the_task():
         env = gym.make(env_id, initial_speed=0.3, target_speed=0.3)
         env.reset(seed=0)
         for _ in range(500):
-            obs, r, *_ , info = env.step(np.zeros(2, np.float32))
+            obs, r, *_, info = env.step(np.zeros(2, np.float32))
         assert abs(r) < 1e-20 and info["cost_pose"] < 1e-20
         assert abs(info["speed"] - 0.3) < 1e-14

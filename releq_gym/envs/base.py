@@ -58,7 +58,8 @@ class ReleqEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
             )
         self._config = TaskConfig(
             system,
@@ -166,7 +167,10 @@ class ReleqEnv(gym.Env[np.ndarray, np.ndarray]):
             action = self._coerce_action(action)
         buffer[0] = action
         c = self._config
-        if task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active) >= 0:
+        if (
+            task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active)
+            >= 0
+        ):
             raise ValueError(f"action must be finite, got {action!r}")
         info, v = info_from_row(self._state[0], c.dt)
         self._info = info
@@ -174,7 +178,13 @@ class ReleqEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer.record(info["g"])
             if self.render_mode == "human":
                 self.render()
-        return self._obs[0].copy(), v[COL_REWARD], v[COL_TERMINATED] != 0.0, v[COL_TRUNCATED] != 0.0, info
+        return (
+            self._obs[0].copy(),
+            v[COL_REWARD],
+            v[COL_TERMINATED] != 0.0,
+            v[COL_TRUNCATED] != 0.0,
+            info,
+        )
 
     def _coerce_action(self, action: Any) -> np.ndarray:
         try:
@@ -198,7 +208,9 @@ class ReleqEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
-                f'You can specify the render_mode at initialization, e.g. gym.make("{self.spec.id if self.spec else type(self).__name__}", render_mode="rgb_array")'
+                "You can specify the render_mode at initialization, "
+                f'e.g. gym.make("{self.spec.id if self.spec else type(self).__name__}", '
+                'render_mode="rgb_array")'
             )
             return None
         info = self._info if self._info is not None else info_from_row(self._state[0], self.dt)[0]

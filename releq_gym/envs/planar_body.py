@@ -1,4 +1,4 @@
-"""The planar rigid body of Example 12 (Fig. 1) as a Gymnasium environment (``ReleqPlanarBody-v0``)."""
+"""The planar rigid body of Example 12 (Fig. 1) as an environment (``ReleqPlanarBody-v0``)."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ class PlanarBodyEnv(ReleqEnv):
     | Num | Action | Min | Max |
     |-----|--------|-----|-----|
     | 0 | `u1 / max_force`, force along the body's first axis | -1 | 1 |
-    | 1 | `u2 / max_force`, the force of `b2` (torque `-h u2` and push along the second axis) | -1 | 1 |
+    | 1 | `u2 / max_force`, force of `b2` (torque `-h u2`, push along the 2nd axis) | -1 | 1 |
 
     ## Observation Space
 
@@ -74,7 +74,7 @@ class PlanarBodyEnv(ReleqEnv):
     | 4 | `cos(t / 2)`, phase clock (period `4 pi`, one `change_speed` primitive) | -1 | 1 |
     | 5 | `sin(t / 2)` | -1 | 1 |
     | 6 | heading error in `(-pi, pi]` | -pi | pi |
-    | 7 | lateral offset from the reference line (clipped to `offset_limit`) | -offset_limit | offset_limit |
+    | 7 | lateral offset from the reference line (`D = offset_limit`) | -D | D |
 
     The pose error is the class of `g_ref^{-1} g` modulo `exp(s xi_re)` on the reference's side,
     `g = g_ref exp(s e3) g_e`: the heading error is the angle of `g_ref^{-1} g` and the lateral

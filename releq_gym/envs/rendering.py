@@ -135,7 +135,9 @@ class PlanarRenderer(_Renderer):
         # reference line {g_ref exp(s e3)}: through g_ref's position along its second axis
         p0, d = g_ref[:2, 2], g_ref[:2, 1]
         s = np.array([-4.0 * half, 4.0 * half]) + float(d @ (centre - p0))
-        ax.plot(p0[0] + s * d[0], p0[1] + s * d[1], color="0.75", lw=1.0, ls="--", label="reference")
+        ax.plot(
+            p0[0] + s * d[0], p0[1] + s * d[1], color="0.75", lw=1.0, ls="--", label="reference"
+        )
         ax.plot(path[:, 0], path[:, 1], ":", color="tab:blue", lw=1.2, label="centre of mass")
         # earlier poses at equidistant times, as in the paper's Fig. 2
         for px, py, angle in poses[:: max(1, len(poses) // 10)][:-1]:
@@ -172,7 +174,9 @@ class SatelliteRenderer(_Renderer):
             ax.plot(trace[:, 0], trace[:, 1], trace[:, 2], color="tab:purple", lw=1.0,
                     label="spin axis trace")  # fmt: skip
         r = g_ref[:, 2]
-        ax.plot([0, r[0]], [0, r[1]], [0, r[2]], color="0.4", ls="--", lw=1.0, label="reference axis")
+        ax.plot(
+            [0, r[0]], [0, r[1]], [0, r[2]], color="0.4", ls="--", lw=1.0, label="reference axis"
+        )
         for setter in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
             setter(-1.0, 1.0)
         ax.set_box_aspect((1, 1, 1))

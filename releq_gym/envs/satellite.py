@@ -1,4 +1,4 @@
-"""The satellite with two thrusters of Example 13 as a Gymnasium environment (``ReleqSatellite-v0``)."""
+"""The satellite with two thrusters of Example 13 as an environment (``ReleqSatellite-v0``)."""
 
 from __future__ import annotations
 

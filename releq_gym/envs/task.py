@@ -147,7 +147,10 @@ def _evaluate(code, P, row, obs, a0, a1):
     cost_force = a0 * a0 + a1 * a1
     w = P_WEIGHTS
     row[COL_REWARD] = -P[P_DT] * (
-        P[w] * cost_speed + P[w + 1] * cost_transverse + P[w + 2] * cost_pose + P[w + 3] * cost_force
+        P[w] * cost_speed
+        + P[w + 1] * cost_transverse
+        + P[w + 2] * cost_pose
+        + P[w + 3] * cost_force
     )
     row[COL_SPEED] = speed
     row[COL_TRANSVERSE] = transverse
@@ -287,7 +290,9 @@ def speed_range(name: str, value: Any, limit: float) -> tuple[float, float]:
     if low > high:
         raise ValueError(f"{name} = {value!r}: low must not exceed high")
     if max(abs(low), abs(high)) >= limit:
-        raise ValueError(f"{name} = {value!r} must lie strictly inside (-xi_limit, xi_limit) = ±{limit}")
+        raise ValueError(
+            f"{name} = {value!r} must lie strictly inside (-xi_limit, xi_limit) = ±{limit}"
+        )
     return low, high
 
 
@@ -303,8 +308,10 @@ def _weights(value: Any) -> dict[str, float]:
     else:
         seq = list(value)
         if len(seq) != 4:
-            raise ValueError(f"reward_weights must be a mapping or 4 numbers {list(out)}, got {value!r}")
-        items = dict(zip(out, seq))
+            raise ValueError(
+                f"reward_weights must be a mapping or 4 numbers {list(out)}, got {value!r}"
+            )
+        items = dict(zip(out, seq, strict=True))
     for k, v in items.items():
         x = _finite(f"reward_weights[{k!r}]", v)
         if x < 0.0:
@@ -313,8 +320,10 @@ def _weights(value: Any) -> dict[str, float]:
     return out
 
 
-def episode_steps(duration: float = DEFAULT_DURATION, steps_per_period: int = DEFAULT_STEPS_PER_PERIOD) -> int:
-    """The environment's own time limit ``round(duration / dt)`` with ``dt = 2 pi / steps_per_period``.
+def episode_steps(
+    duration: float = DEFAULT_DURATION, steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
+) -> int:
+    """The environment's own time limit ``round(duration / dt)``, ``dt = 2 pi / steps_per_period``.
 
     Pass it as ``max_episode_steps`` to ``gym.make`` when changing ``steps_per_period`` or
     ``duration``, so that Gymnasium's ``TimeLimit`` and the environment agree.
@@ -349,7 +358,9 @@ class TaskConfig:
     def __post_init__(self) -> None:
         s = self.system
         if s.m != 2 or s.n != 3:
-            raise ValueError(f"the task needs n = 3 and m = 2 (Assumption 5), got n = {s.n}, m = {s.m}")
+            raise ValueError(
+                f"the task needs n = 3 and m = 2 (Assumption 5), got n = {s.n}, m = {s.m}"
+            )
         if not np.array_equal(s.xi_re, [0.0, 0.0, 1.0]):
             raise ValueError(f"the task's pose error assumes xi_re = e3, got {s.xi_re.tolist()}")
         s.require("standing", "assumption_5")
@@ -394,7 +405,9 @@ class TaskConfig:
         return -high, high
 
     # ------------------------------------------------------------------ reset
-    def sample_reset(self, rng: np.random.Generator, options: Mapping[str, Any] | None, row: np.ndarray) -> None:
+    def sample_reset(
+        self, rng: np.random.Generator, options: Mapping[str, Any] | None, row: np.ndarray
+    ) -> None:
         """Write a fresh initial state into ``row`` (a state row), drawing from ``rng``.
 
         Draws, in this order: the initial speed, the target speed (each ``rng.uniform(low, high)``),
@@ -406,7 +419,8 @@ class TaskConfig:
         unknown = set(options) - {"initial_speed", "target_speed", "g", "xi"}
         if unknown:
             raise ValueError(
-                f"unknown reset options {sorted(unknown)}; known: initial_speed, target_speed, g, xi"
+                f"unknown reset options {sorted(unknown)}; "
+                "known: initial_speed, target_speed, g, xi"
             )
         lo, hi = (
             speed_range("initial_speed", options["initial_speed"], self.xi_limit)
@@ -433,7 +447,9 @@ class TaskConfig:
         if "xi" in options:
             xi = np.array(options["xi"], dtype=float)
             if xi.shape != (3,) or not np.all(np.isfinite(xi)):
-                raise ValueError(f"options['xi'] must be a finite vector of length 3, got {options['xi']!r}")
+                raise ValueError(
+                    f"options['xi'] must be a finite vector of length 3, got {options['xi']!r}"
+                )
             if np.abs(xi).max() > self.xi_limit:
                 raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
         else:
@@ -459,7 +475,7 @@ INFO_KEYS = (
 def info_from_row(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
     """The single environment's ``info`` from a state row, and the row as a list of floats.
 
-    The arrays in ``info`` are views of one private copy of the row, so later steps never change them.
+    The arrays in ``info`` are views of one private copy of the row: later steps never change them.
     """
     r = row.copy()
     v = r.tolist()

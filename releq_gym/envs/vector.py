@@ -74,7 +74,11 @@ class ReleqVectorEnv(VectorEnv):
         xi_limit: float = DEFAULT_XI_LIMIT,
         pose_limit: tuple[float, float] = (np.pi, np.pi),
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        if (
+            isinstance(num_envs, bool)
+            or not isinstance(num_envs, (int, np.integer))
+            or num_envs < 1
+        ):
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         if render_mode is not None:
             raise ValueError(
@@ -163,7 +167,9 @@ class ReleqVectorEnv(VectorEnv):
         else:
             seeds = list(seed)
             if len(seeds) != n:
-                raise ValueError(f"seed as a list must have num_envs = {n} entries, got {len(seeds)}")
+                raise ValueError(
+                    f"seed as a list must have num_envs = {n} entries, got {len(seeds)}"
+                )
         options = dict(options) if options else {}
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -188,7 +194,9 @@ class ReleqVectorEnv(VectorEnv):
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
 
-    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         buffer = self._actions
         if type(actions) is not np.ndarray or actions.shape != buffer.shape:
             actions = self._coerce_actions(actions)
@@ -199,7 +207,9 @@ class ReleqVectorEnv(VectorEnv):
         active = ~auto if resetting else self._all
         bad = task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active)
         if bad >= 0:
-            raise ValueError(f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}")
+            raise ValueError(
+                f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
+            )
         if resetting:
             for i in np.flatnonzero(auto).tolist():
                 c.sample_reset(self._rngs[i], None, self._state[i])
@@ -209,7 +219,13 @@ class ReleqVectorEnv(VectorEnv):
         truncated = state[:, COL_TRUNCATED] != 0.0
         rewards = state[:, COL_REWARD].copy()
         np.logical_or(terminated, truncated, out=self._autoreset)
-        return self._obs.copy(), rewards, terminated, truncated, self._info(np.ones(self.num_envs, dtype=np.bool_))
+        return (
+            self._obs.copy(),
+            rewards,
+            terminated,
+            truncated,
+            self._info(np.ones(self.num_envs, dtype=np.bool_)),
+        )
 
     def _coerce_actions(self, actions: Any) -> np.ndarray:
         try:

@@ -118,10 +118,21 @@ _SERIES_T2 = 0.09
 def _sinc_coefficients(t2):
     """``(sin t / t, (1 - cos t) / t^2)`` as functions of ``t2 = t^2``."""
     if t2 < _SERIES_T2:
-        a = 1.0 + t2 * (-1.0 / 6.0 + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5040.0 + t2 * (
-            1.0 / 362880.0 + t2 * (-1.0 / 39916800.0 + t2 * (1.0 / 6227020800.0))))))
-        b = 0.5 + t2 * (-1.0 / 24.0 + t2 * (1.0 / 720.0 + t2 * (-1.0 / 40320.0 + t2 * (
-            1.0 / 3628800.0 + t2 * (-1.0 / 479001600.0 + t2 * (1.0 / 87178291200.0))))))
+        # Horner: sum_k (-t2)^k / (2k+1)!  and  sum_k (-t2)^k / (2k+2)!,  k = 0..6
+        a = 1.0 / 6227020800.0
+        a = a * t2 - 1.0 / 39916800.0
+        a = a * t2 + 1.0 / 362880.0
+        a = a * t2 - 1.0 / 5040.0
+        a = a * t2 + 1.0 / 120.0
+        a = a * t2 - 1.0 / 6.0
+        a = a * t2 + 1.0
+        b = 1.0 / 87178291200.0
+        b = b * t2 - 1.0 / 479001600.0
+        b = b * t2 + 1.0 / 3628800.0
+        b = b * t2 - 1.0 / 40320.0
+        b = b * t2 + 1.0 / 720.0
+        b = b * t2 - 1.0 / 24.0
+        b = b * t2 + 0.5
         return a, b
     t = math.sqrt(t2)
     return math.sin(t) / t, (1.0 - math.cos(t)) / t2
@@ -225,7 +236,7 @@ def is_diagonal(I, Iinv):
 
 @nb.njit(**_JIT)
 def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
-    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size ``h``.
+    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size h.
 
     ``code`` selects the group; the body is inlined with a literal code per group so that every
     group test inside it folds away at compile time (callers in other kernels can do the same
@@ -254,14 +265,17 @@ def step_body(code, diagonal, I, Iinv, g, xi, Fu, h, substeps):
         a0, a1, a2, A0, A1, A2 = v0, v1, v2, f0, f1, f2
         hh = 0.5 * h
         b0, b1, b2, B0, B1, B2 = _stage(
-            code, diagonal, Iinv, hh * a0, hh * a1, hh * a2, L0 + hh * A0, L1 + hh * A1, L2 + hh * A2, f0, f1, f2
-        )
+            code, diagonal, Iinv, hh * a0, hh * a1, hh * a2,
+            L0 + hh * A0, L1 + hh * A1, L2 + hh * A2, f0, f1, f2,
+        )  # fmt: skip
         c0, c1, c2, C0, C1, C2 = _stage(
-            code, diagonal, Iinv, hh * b0, hh * b1, hh * b2, L0 + hh * B0, L1 + hh * B1, L2 + hh * B2, f0, f1, f2
-        )
+            code, diagonal, Iinv, hh * b0, hh * b1, hh * b2,
+            L0 + hh * B0, L1 + hh * B1, L2 + hh * B2, f0, f1, f2,
+        )  # fmt: skip
         d0, d1, d2, D0, D1, D2 = _stage(
-            code, diagonal, Iinv, h * c0, h * c1, h * c2, L0 + h * C0, L1 + h * C1, L2 + h * C2, f0, f1, f2
-        )
+            code, diagonal, Iinv, h * c0, h * c1, h * c2,
+            L0 + h * C0, L1 + h * C1, L2 + h * C2, f0, f1, f2,
+        )  # fmt: skip
         w = h / 6.0
         t0 = w * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
         t1 = w * (a1 + 2.0 * b1 + 2.0 * c1 + d1)

@@ -101,6 +101,7 @@ TABLE_METRICS: dict[str, str] = {
     "peak_force": "peak force",
     "saturation_fraction": "saturation",
     "wall_per_time_unit": "wall s / time unit",
+    "agent_solve_seconds_mean": "s per re-plan (MPC)",
 }
 
 
@@ -172,20 +173,25 @@ class RunSpec:
         return base / f"seed_{self.seed}" if self.seed is not None else base
 
     def fingerprint(self) -> str:
-        """Hash of everything that determines the run's result."""
-        data = json.dumps(
-            {
-                "agent": {k: v for k, v in asdict(self.agent).items() if k != "label"},
-                "env_id": self.env_id,
-                "seed": self.seed,
-                "env_kwargs": self.env_kwargs,
-                "episodes": self.episodes,
-                "eval_seed": self.eval_seed,
-                "speed_tolerance": self.speed_tolerance,
-            },
-            sort_keys=True,
-            default=str,
-        )
+        """Hash of everything that determines the run's result (for trained agents including
+        the hyperparameter entry as resolved from the file, so editing the file reruns them)."""
+        content: dict[str, Any] = {
+            "agent": {k: v for k, v in asdict(self.agent).items() if k != "label"},
+            "env_id": self.env_id,
+            "seed": self.seed,
+            "env_kwargs": self.env_kwargs,
+            "episodes": self.episodes,
+            "eval_seed": self.eval_seed,
+            "speed_tolerance": self.speed_tolerance,
+        }
+        if self.agent.trained:
+            from agents.sb3_agents import load_hyperparams
+
+            content["hyperparams"] = {
+                **load_hyperparams(self.agent.name, self.env_id, self.agent.hyperparams),
+                **dict(self.agent.overrides),
+            }
+        data = json.dumps(content, sort_keys=True, default=str)
         return hashlib.sha256(data.encode()).hexdigest()[:16]
 
 
@@ -473,9 +479,12 @@ def aggregate(
         def per_unit(key: str, reduce: Callable[[np.ndarray], float]) -> np.ndarray:
             if trained:
                 return np.array(
-                    [reduce(np.array([e[key] for e in r["episodes"]], dtype=float)) for r in group]
+                    [
+                        reduce(np.array([e.get(key, math.nan) for e in r["episodes"]], dtype=float))
+                        for r in group
+                    ]
                 )
-            return np.array([e[key] for e in episodes], dtype=float)
+            return np.array([e.get(key, math.nan) for e in episodes], dtype=float)
 
         returns = per_unit("return", np.mean)
         metrics = {
@@ -561,7 +570,7 @@ def _episodes_csv(records: Sequence[Mapping[str, Any]]) -> str:
 
 
 def _markdown(
-    rows: Sequence[Row], config: BenchmarkConfig, meta: Mapping[str, Any], wall: float | None
+    rows: Sequence[Row], config: BenchmarkConfig, meta: Mapping[str, Any], wall: str
 ) -> str:
     info = environment_info()
     machine = info["machine"]
@@ -575,7 +584,8 @@ def _markdown(
         f" ({machine['affinity']} usable), {machine['platform']}",
         f"- Versions: {versions}",
         f"- Git commit: `{info['git_commit']}`" + (" (with uncommitted changes)" if info["git_dirty"] else ""),
-        f"- Date: {info['date']}" + (f"; benchmark wall time this session {wall / 60:.1f} min" if wall else ""),
+        f"- Date: {info['date']}" + (f"; benchmark wall time {wall}" if wall else ""),
+        "- Trained agents are evaluated with their final model (no selection on validation).",
         f"- Test episodes: seeds `10000 + 1000*{config.seed} + k`, disjoint from training"
         f" (< 5000) and validation (5000 + k) seeds; time-to-target tolerance"
         f" |speed - target| <= {config.speed_tolerance:g}.",
@@ -616,8 +626,12 @@ def _markdown(
     lines += ["", "Metric definitions (`agents.evaluation.METRIC_DOCS`):", ""]
     from agents.evaluation import METRIC_DOCS
 
+    docs = {
+        **METRIC_DOCS,
+        "agent_solve_seconds_mean": "the MPC agent's mean wall seconds per re-plan (n/a: other agents)",
+    }
     for key in ("return", *TABLE_METRICS):
-        lines.append(f"- `{key}`: {METRIC_DOCS[key]}")
+        lines.append(f"- `{key}`: {docs[key]}")
     lines.append(
         "- `reached`: fraction of test episodes with a finite time to target (pooled over seeds)."
     )
@@ -633,10 +647,20 @@ def write_tables(
     out = Path(out)
     records = _load_evaluations(config, out)
     rows = aggregate(records, reps=reps)
+    sessions_file = out / "sessions.json"
+    if wall is None and sessions_file.is_file():
+        sessions = json.loads(sessions_file.read_text())
+        wall = float(sum(x["seconds"] for x in sessions))
+        jobs = sorted({x["jobs"] for x in sessions})
+        wall_note = f"{wall / 60:.1f} min over {len(sessions)} session(s) with --jobs {jobs}"
+    else:
+        wall_note = f"{wall / 60:.1f} min" if wall else ""
     missing = sum(not run_done(spec, out) for spec in plan_runs(config))
     atomic_write_text(out / "benchmark.csv", _csv_text(rows))
     atomic_write_text(out / "episodes.csv", _episodes_csv(records))
-    atomic_write_text(out / "benchmark.md", _markdown(rows, config, {"missing": missing}, wall))
+    atomic_write_text(
+        out / "benchmark.md", _markdown(rows, config, {"missing": missing}, wall_note)
+    )
     return rows
 
 
@@ -671,6 +695,7 @@ def run_benchmark(
     say = progress or (lambda _m, _d, _t: None)
     say(f"{done} of {len(runs)} runs already complete", done, len(runs))
     start = time.perf_counter()
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     if jobs <= 1:
         for spec in todo:
             execute_run(spec, out, threads)
@@ -686,7 +711,18 @@ def run_benchmark(
                 future.result()
                 done += 1
                 say(_describe(futures[future]), done, len(runs))
-    return write_tables(config, out, wall=time.perf_counter() - start, reps=reps)
+    sessions_file = out / "sessions.json"
+    sessions = json.loads(sessions_file.read_text()) if sessions_file.is_file() else []
+    sessions.append(
+        {
+            "started": started,
+            "seconds": round(time.perf_counter() - start, 1),
+            "runs_executed": len(todo),
+            "jobs": jobs,
+        }
+    )
+    atomic_write_text(sessions_file, json.dumps(sessions, indent=1))
+    return write_tables(config, out, reps=reps)
 
 
 def _describe(spec: RunSpec) -> str:

@@ -67,6 +67,8 @@ class Interval:
                 return "inf" if x > 0 else "-inf"
             return f"{x:.{digits}g}"
 
+        if np.isnan(self.point):
+            return "n/a"
         return f"{f(self.point)} [{f(self.low)}, {f(self.high)}]"
 
 

@@ -7,7 +7,8 @@ Every agent exposes the same two methods, called by :func:`agents.evaluation.eva
 
 where ``obs`` and ``info`` are exactly what the environment returned. Modules:
 
-* :mod:`agents.baselines` -- :class:`~agents.baselines.ZeroAgent`, :class:`~agents.baselines.RandomAgent`.
+* :mod:`agents.baselines` -- :class:`~agents.baselines.ZeroAgent` and
+  :class:`~agents.baselines.RandomAgent`.
 * :mod:`agents.speed_control` -- the paper's scripted controller (``SpeedControlAgent``).
 * :mod:`agents.mpc` -- a nonlinear MPC baseline (optional ``mpc`` extra).
 * :mod:`agents.sb3_agents` -- Stable-Baselines3 training, checkpoints and the loading adapter.
@@ -18,4 +19,4 @@ Nothing heavy is imported here: ``import agents`` does not import torch or Stabl
 
 from __future__ import annotations
 
-__all__ = ["baselines", "evaluation", "sb3_agents"]
+__all__ = ["baselines", "evaluation", "sb3_agents", "speed_control"]

@@ -253,7 +253,9 @@ def _eval_expression(text: str, what: str) -> Any:
     from torch import nn
 
     try:
-        return eval(text, {"__builtins__": {}}, {"dict": dict, "nn": nn, "th": torch, "torch": torch})  # noqa: S307
+        return eval(
+            text, {"__builtins__": {}}, {"dict": dict, "nn": nn, "th": torch, "torch": torch}
+        )  # noqa: S307
     except Exception as error:  # noqa: BLE001 - reported as a config error
         raise ConfigError(f"cannot evaluate {what} {text!r}: {error}") from error
 
@@ -780,8 +782,10 @@ def train(
     say = log or (lambda _msg: None)
     cls = algo_class(algo)
     out = Path(out_dir)
-    raw = dict(hyperparams) if hyperparams is not None else load_hyperparams(
-        algo, env_id, hyperparams_file
+    raw = (
+        dict(hyperparams)
+        if hyperparams is not None
+        else load_hyperparams(algo, env_id, hyperparams_file)
     )
     probe = make_eval_env(env_id, {**(raw.get("env_kwargs") or {}), **dict(env_kwargs or {})})
     n_actions = int(np.prod(probe.action_space.shape))

@@ -203,7 +203,9 @@ def _require(cond: bool, where: str, message: str) -> None:
 
 def _int(value: Any, where: str, minimum: int = 0) -> int:
     _require(
-        isinstance(value, int) and not isinstance(value, bool) or isinstance(value, float)
+        isinstance(value, int)
+        and not isinstance(value, bool)
+        or isinstance(value, float)
         and float(value).is_integer(),
         where,
         f"expected an integer, got {value!r}",
@@ -259,7 +261,9 @@ def load_config(path: str | os.PathLike[str], check_envs: bool = True) -> Benchm
     seed = _int(evaluation.get("seed", 0), f"{where}: evaluation.seed", 0)
     tolerance = float(evaluation.get("speed_tolerance", SPEED_TOLERANCE))
     raw_agents = data.get("agents")
-    _require(isinstance(raw_agents, list) and raw_agents, where, "'agents' must be a non-empty list")
+    _require(
+        isinstance(raw_agents, list) and raw_agents, where, "'agents' must be a non-empty list"
+    )
     agents: list[AgentSpec] = []
     allowed = {
         "name",
@@ -282,7 +286,9 @@ def load_config(path: str | os.PathLike[str], check_envs: bool = True) -> Benchm
         unknown = set(raw) - allowed
         _require(not unknown, at, f"unknown keys {sorted(unknown)}")
         name = raw["name"]
-        _require(name in AGENT_NAMES, at, f"unknown agent {name!r} (known: {', '.join(AGENT_NAMES)})")
+        _require(
+            name in AGENT_NAMES, at, f"unknown agent {name!r} (known: {', '.join(AGENT_NAMES)})"
+        )
         kwargs = raw.get("kwargs") or {}
         _require(isinstance(kwargs, dict), at, "'kwargs' must be a mapping")
         trained = name in SB3_ALGOS
@@ -307,7 +313,9 @@ def load_config(path: str | os.PathLike[str], check_envs: bool = True) -> Benchm
                 else _int(raw["episodes"], f"{at}.episodes", 1),
                 eval_freq=_int(raw.get("eval_freq", 50_000), f"{at}.eval_freq", 0),
                 eval_episodes=_int(raw.get("eval_episodes", 3), f"{at}.eval_episodes", 1),
-                checkpoint_freq=_int(raw.get("checkpoint_freq", 50_000), f"{at}.checkpoint_freq", 0),
+                checkpoint_freq=_int(
+                    raw.get("checkpoint_freq", 50_000), f"{at}.checkpoint_freq", 0
+                ),
             )
         )
     labels = [a.label for a in agents]
@@ -464,9 +472,7 @@ def _load_evaluations(config: BenchmarkConfig, out: Path) -> list[dict[str, Any]
     return records
 
 
-def aggregate(
-    records: Sequence[Mapping[str, Any]], reps: int = 50_000
-) -> list[Row]:
+def aggregate(records: Sequence[Mapping[str, Any]], reps: int = 50_000) -> list[Row]:
     """Rows of the table from the runs' evaluation records."""
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for record in records:
@@ -476,7 +482,13 @@ def aggregate(
         trained = bool(group[0].get("trained"))
         episodes = [e for r in group for e in r["episodes"]]
 
-        def per_unit(key: str, reduce: Callable[[np.ndarray], float]) -> np.ndarray:
+        def per_unit(
+            key: str,
+            reduce: Callable[[np.ndarray], float],
+            group: list[Mapping[str, Any]] = group,
+            trained: bool = trained,
+            episodes: list[Mapping[str, Any]] = episodes,
+        ) -> np.ndarray:
             if trained:
                 return np.array(
                     [
@@ -564,7 +576,12 @@ def _episodes_csv(records: Sequence[Mapping[str, Any]]) -> str:
     for record in records:
         for episode in record["episodes"]:
             writer.writerow(
-                [record["agent"], record["env_id"], record.get("seed"), *(episode.get(k, "") for k in keys)]
+                [
+                    record["agent"],
+                    record["env_id"],
+                    record.get("seed"),
+                    *(episode.get(k, "") for k in keys),
+                ]
             )
     return buffer.getvalue()
 
@@ -583,7 +600,8 @@ def _markdown(
         f"- Machine: {machine['cpu']}, {machine['cpu_count']} CPUs"
         f" ({machine['affinity']} usable), {machine['platform']}",
         f"- Versions: {versions}",
-        f"- Git commit: `{info['git_commit']}`" + (" (with uncommitted changes)" if info["git_dirty"] else ""),
+        f"- Git commit: `{info['git_commit']}`"
+        + (" (with uncommitted changes)" if info["git_dirty"] else ""),
         f"- Date: {info['date']}" + (f"; benchmark wall time {wall}" if wall else ""),
         "- Trained agents are evaluated with their final model (no selection on validation).",
         f"- Test episodes: seeds `10000 + 1000*{config.seed} + k`, disjoint from training"
@@ -628,7 +646,8 @@ def _markdown(
 
     docs = {
         **METRIC_DOCS,
-        "agent_solve_seconds_mean": "the MPC agent's mean wall seconds per re-plan (n/a: other agents)",
+        "agent_solve_seconds_mean": "the MPC agent's mean wall seconds per re-plan "
+        "(n/a: other agents)",
     }
     for key in ("return", *TABLE_METRICS):
         lines.append(f"- `{key}`: {docs[key]}")
@@ -641,9 +660,12 @@ def _markdown(
 
 
 def write_tables(
-    config: BenchmarkConfig, out: str | os.PathLike[str], wall: float | None = None, reps: int = 50_000
+    config: BenchmarkConfig,
+    out: str | os.PathLike[str],
+    wall: float | None = None,
+    reps: int = 50_000,
 ) -> list[Row]:
-    """Aggregate the runs in ``out`` and write ``benchmark.csv``, ``benchmark.md``, ``episodes.csv``."""
+    """Aggregate the runs in ``out``; write benchmark.csv, benchmark.md and episodes.csv."""
     out = Path(out)
     records = _load_evaluations(config, out)
     rows = aggregate(records, reps=reps)

@@ -73,7 +73,9 @@ def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
         "n_epochs": n_epochs,
         "gae_lambda": gae_lambda,
         "max_grad_norm": 0.5,
-        "policy_kwargs": f"dict(log_std_init={log_std_init:.4f}, net_arch=dict(pi={layers}, vf={layers}))",
+        "policy_kwargs": (
+            f"dict(log_std_init={log_std_init:.4f}, net_arch=dict(pi={layers}, vf={layers}))"
+        ),
     }
 
 
@@ -241,7 +243,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     complete = [t for t in study.trials if t.state.name == "COMPLETE"]
     if complete:
-        print(f"best value {study.best_value:.4g} with {study.best_trial.user_attrs['hyperparams']}")
+        print(
+            f"best value {study.best_value:.4g} with {study.best_trial.user_attrs['hyperparams']}"
+        )
     return 0
 
 

@@ -78,8 +78,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
         raise UsageError(f"--timesteps must be positive, got {args.timesteps}")
     if args.hyperparams is not None and not Path(args.hyperparams).is_file():
         raise UsageError(f"hyperparameter file not found: {args.hyperparams}")
-    hyperparams = {**load_hyperparams(args.algo, args.env, args.hyperparams),
-                   **_env_kwargs(args.override, "--override")}
+    hyperparams = {
+        **load_hyperparams(args.algo, args.env, args.hyperparams),
+        **_env_kwargs(args.override, "--override"),
+    }
     try:
         result = train(
             args.algo,
@@ -269,20 +271,26 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     status = 0
     if not args.skip_paper:
         if importlib.util.find_spec("experiments.figures") is None:
-            print("releq figures: experiments.figures is not installed; skipping the paper's figures",
-                  file=sys.stderr)
+            print(
+                "releq figures: experiments.figures is not installed; skipping the paper's figures",
+                file=sys.stderr,
+            )
         else:
             command = [sys.executable, "-m", "experiments.figures", *args.figures_args]
             status = subprocess.call(command)
             if status != 0:
-                print(f"releq figures: {' '.join(command)} failed with status {status}",
-                      file=sys.stderr)
+                print(
+                    f"releq figures: {' '.join(command)} failed with status {status}",
+                    file=sys.stderr,
+                )
     bench = Path(args.benchmark)
     if not bench.is_dir():
         if args.benchmark_given:
             raise UsageError(f"benchmark directory not found: {bench}")
-        print(f"releq figures: no benchmark results in {bench}; skipping learning curves",
-              file=sys.stderr)
+        print(
+            f"releq figures: no benchmark results in {bench}; skipping learning curves",
+            file=sys.stderr,
+        )
         return status
     from experiments.learning_curves import plot_learning_curves
 
@@ -298,7 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(
         prog="releq",
-        description="releq_gym: train, evaluate and benchmark agents on the relative-equilibrium tasks.",
+        description="releq_gym: train, evaluate and benchmark agents on the "
+        "relative-equilibrium tasks.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -309,7 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "train",
         help="train an SB3 agent (zoo hyperparameters, TensorBoard, checkpoints)",
-        description="Train with experiments/hyperparams/<algo>.yml (rl-baselines3-zoo format, keyed "
+        description="Train with experiments/hyperparams/<algo>.yml (rl-baselines3-zoo format, "
+        "keyed "
         "by env id). Writes model.zip, vecnormalize.pkl, config.yml (with versions and git "
         "commit), evaluations.npz, tb/ and atomic checkpoints into --out. --resume continues "
         "from the last checkpoint; it is not bitwise identical to an uninterrupted run.",
@@ -317,17 +327,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", required=True, choices=SB3_ALGOS)
     p.add_argument("--env", required=True, help="environment id, e.g. ReleqSatellite-v0")
     p.add_argument("--timesteps", type=int, default=None, help="default: the file's n_timesteps")
-    p.add_argument("--seed", type=int, default=0, help="training seed (envs get seed + rank < 5000)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="training seed (envs get seed + rank < 5000)"
+    )
     p.add_argument("--out", required=True, help="run directory")
-    p.add_argument("--hyperparams", default=None, help="YAML file instead of experiments/hyperparams/<algo>.yml")
-    p.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE",
-                   help="environment keywords (override the file's env_kwargs)")
-    p.add_argument("--override", nargs="*", default=None, metavar="KEY:VALUE",
-                   help="replace hyperparameters of the file (as the zoo's --hyperparams k:v)")
-    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
-    p.add_argument("--eval-freq", type=int, default=50_000, help="validation every N timesteps (0: off)")
-    p.add_argument("--eval-episodes", type=int, default=5, help="validation episodes (seeds 5000 + k)")
-    p.add_argument("--checkpoint-freq", type=int, default=50_000, help="checkpoint every N timesteps")
+    p.add_argument(
+        "--hyperparams",
+        default=None,
+        help="YAML file instead of experiments/hyperparams/<algo>.yml",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="KEY:VALUE",
+        help="environment keywords (override the file's env_kwargs)",
+    )
+    p.add_argument(
+        "--override",
+        nargs="*",
+        default=None,
+        metavar="KEY:VALUE",
+        help="replace hyperparameters of the file (as the zoo's --hyperparams k:v)",
+    )
+    p.add_argument(
+        "--resume", action="store_true", help="continue from the last checkpoint in --out"
+    )
+    p.add_argument(
+        "--eval-freq", type=int, default=50_000, help="validation every N timesteps (0: off)"
+    )
+    p.add_argument(
+        "--eval-episodes", type=int, default=5, help="validation episodes (seeds 5000 + k)"
+    )
+    p.add_argument(
+        "--checkpoint-freq", type=int, default=50_000, help="checkpoint every N timesteps"
+    )
     p.add_argument("--threads", type=int, default=1, help="torch threads")
     p.add_argument("--verbose", type=int, default=0)
     common(p)
@@ -336,7 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "evaluate",
         help="evaluate an agent with the shared loop and task metrics",
-        description="Runs the agent on test seeds 10000 + 1000*SEED + k (disjoint from training and "
+        description="Runs the agent on test seeds 10000 + 1000*SEED + k (disjoint from training "
+        "and "
         "validation seeds) and prints per-episode return and task metrics. Returns are raw; a "
         "model's VecNormalize statistics are loaded in evaluation mode.",
     )
@@ -347,10 +382,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="evaluation seed S")
     p.add_argument("--json", action="store_true", help="print JSON (non-finite values as null)")
     p.add_argument("--epsilon", type=float, default=0.1, help="scripted agent: epsilon")
-    p.add_argument("--rho", type=float, default=None, help="scripted agent: fixed rho (default: track the target)")
+    p.add_argument(
+        "--rho",
+        type=float,
+        default=None,
+        help="scripted agent: fixed rho (default: track the target)",
+    )
     p.add_argument("--mpc-config", default=None, help="MPC agent: settings YAML")
-    p.add_argument("--tolerance", type=float, default=SPEED_TOLERANCE,
-                   help=f"speed tolerance of time-to-target (default {SPEED_TOLERANCE:g})")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=SPEED_TOLERANCE,
+        help=f"speed tolerance of time-to-target (default {SPEED_TOLERANCE:g})",
+    )
     p.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE")
     common(p)
     p.set_defaults(func=_cmd_evaluate)
@@ -371,12 +415,20 @@ def build_parser() -> argparse.ArgumentParser:
         "figures",
         help="the paper's figures (python -m experiments.figures) and the learning curves",
     )
-    p.add_argument("--benchmark", default=None,
-                   help="benchmark directory for the learning curves (default experiments/results/standard)")
-    p.add_argument("--out", default=None, help="learning-curve PNG (default <benchmark>/learning_curves.png)")
+    p.add_argument(
+        "--benchmark",
+        default=None,
+        help="benchmark directory for the learning curves (default experiments/results/standard)",
+    )
+    p.add_argument(
+        "--out", default=None, help="learning-curve PNG (default <benchmark>/learning_curves.png)"
+    )
     p.add_argument("--skip-paper", action="store_true", help="only the learning curves")
-    p.add_argument("figures_args", nargs=argparse.REMAINDER,
-                   help="arguments after -- go to python -m experiments.figures")
+    p.add_argument(
+        "figures_args",
+        nargs=argparse.REMAINDER,
+        help="arguments after -- go to python -m experiments.figures",
+    )
     p.set_defaults(func=_cmd_figures)
     return parser
 
@@ -388,7 +440,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "figures":
         args.benchmark_given = args.benchmark is not None
         if args.benchmark is None:
-            args.benchmark = str(Path(__file__).resolve().parents[1] / "experiments" / "results" / "standard")
+            args.benchmark = str(
+                Path(__file__).resolve().parents[1] / "experiments" / "results" / "standard"
+            )
         if args.figures_args and args.figures_args[0] == "--":
             args.figures_args = args.figures_args[1:]
     prog = f"releq {args.command}"

@@ -1,5 +1,7 @@
 """The ``releq`` CLI end to end: short training runs, resume, determinism, every bad argument."""
 
+# ruff: noqa: E501
+
 from __future__ import annotations
 
 import json
@@ -170,7 +172,9 @@ def test_resume_after_interruption(tmp_path: Path) -> None:
 # ------------------------------------------------------------------------- benchmark
 def test_benchmark_smoke_resumes_and_plots(capsys: Any, tmp_path: Path) -> None:
     out = tmp_path / "bench"
-    code, _, err = run_cli(capsys, "benchmark", "--config", str(SMOKE), "--out", str(out), "--no-progress")
+    code, _, err = run_cli(
+        capsys, "benchmark", "--config", str(SMOKE), "--out", str(out), "--no-progress"
+    )
     assert code == 0, err
     table = (out / "benchmark.md").read_text()
     config = yaml.safe_load(SMOKE.read_text())
@@ -181,7 +185,9 @@ def test_benchmark_smoke_resumes_and_plots(capsys: Any, tmp_path: Path) -> None:
     assert "| zero | ReleqSatellite-v0 | 2 episodes |" in table
     stamp = {p: p.stat().st_mtime_ns for p in out.glob("runs/**/evaluation.json")}
     start = time.perf_counter()
-    code, _, _ = run_cli(capsys, "benchmark", "--config", str(SMOKE), "--out", str(out), "--no-progress")
+    code, _, _ = run_cli(
+        capsys, "benchmark", "--config", str(SMOKE), "--out", str(out), "--no-progress"
+    )
     assert code == 0 and time.perf_counter() - start < 20
     assert stamp == {p: p.stat().st_mtime_ns for p in out.glob("runs/**/evaluation.json")}
     png = tmp_path / "curves.png"

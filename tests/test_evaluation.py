@@ -1,4 +1,4 @@
-"""The shared evaluation loop: seeds, metrics (against hand-computed values), agents, SB3 adapter."""
+"""The shared evaluation loop: seeds, metrics (hand-computed values), agents, SB3 adapter."""
 
 from __future__ import annotations
 
@@ -103,8 +103,12 @@ def test_time_to_target_is_the_entry_that_lasts() -> None:
     assert m["mean_pose_error"] == pytest.approx(17.5)
     assert m["final_pose_error"] == pytest.approx(30.0)
     # never settles (last step outside) -> inf; on target from reset -> 0
-    assert math.isinf(run_episode(ScriptedSpeedEnv([1.0, 1.0, 0.5]), ZeroAgent(env), 0)["time_to_target"])
-    assert run_episode(ScriptedSpeedEnv([1.0, 1.0, 1.0]), ZeroAgent(env), 0)["time_to_target"] == 0.0
+    assert math.isinf(
+        run_episode(ScriptedSpeedEnv([1.0, 1.0, 0.5]), ZeroAgent(env), 0)["time_to_target"]
+    )
+    assert (
+        run_episode(ScriptedSpeedEnv([1.0, 1.0, 1.0]), ZeroAgent(env), 0)["time_to_target"] == 0.0
+    )
 
 
 def test_force_metrics_against_hand_values() -> None:

@@ -81,4 +81,4 @@ def test_infinite_scores_give_order_statistics() -> None:
     ci = median_ci([1.0, 2.0, np.inf, np.inf, np.inf], reps=2000)
     assert ci.point == np.inf
     assert ci.low >= 1.0 and ci.high == np.inf
-    assert ci.format() .endswith("inf]")
+    assert ci.format().endswith("inf]")

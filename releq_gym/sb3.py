@@ -139,6 +139,19 @@ def _select(info: dict[str, Any], indices: list[int]) -> dict[str, Any]:
     return selected
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Equality that also compares numpy arrays (inside dicts, lists and tuples)."""
+    if a is b:
+        return True
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(a, b))
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return bool(a == b)
+
+
 def _autoreset_mode(venv: VectorEnv) -> AutoresetMode:
     mode = venv.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
     if isinstance(mode, AutoresetMode):
@@ -157,9 +170,12 @@ class VecEnvAdapter(VecEnv):
         its pending autoreset for the masked sub-environments (as ``SyncVectorEnv`` and the
         native environments of this package do; ``CartPoleVectorEnv`` does not).
     :param monitor: add ``Monitor``-style ``episode`` statistics to the infos.
-    :param info_keys: top-level info keys passed on to SB3 (``None``: all). Splitting a batched
-        info into one dict per environment costs about a microsecond per key and environment;
-        pass ``()`` at very large batch sizes if the infos are not needed.
+    :param info_keys: top-level info keys passed on to SB3 (``None``: all). Splitting the
+        batched info into one dict per environment costs a fraction of a microsecond per key and
+        environment (about 30 us per step at N = 1, 3 us per environment at N = 1024 for the 14
+        keys of the releq_gym environments on a slow 2-core machine); pass ``info_keys=()`` at
+        large batch sizes if the infos are not needed (terminal observations, ``TimeLimit``
+        flags and episode statistics are always there).
     """
 
     def __init__(
@@ -198,7 +214,7 @@ class VecEnvAdapter(VecEnv):
                 arguments["seed"] = [None if seed is None else int(seed) for seed in seeds]
         options = self._options
         if any(options):
-            if any(option != options[0] for option in options):
+            if not all(_same(option, options[0]) for option in options):
                 raise ValueError(
                     "a batched environment is reset with one options dict for all "
                     "sub-environments; set_options() got different ones"

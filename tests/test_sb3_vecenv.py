@@ -204,6 +204,12 @@ def test_seeding_like_dummy_vec_env():
     adapter.set_options({"target_speed": 0.3})
     np.testing.assert_allclose(adapter.reset()[:, 3], 0.3, rtol=1e-6)
     assert all(info["target_speed"] == pytest.approx(0.3) for info in adapter.reset_infos)
+    adapter.set_options({"g": np.eye(3), "target_speed": 0.25})  # array values compare too
+    adapter.reset()
+    np.testing.assert_array_equal(adapter.reset_infos[2]["g"], np.eye(3))
+    adapter.set_options([{"target_speed": 0.2}, {"target_speed": 0.3}, {"target_speed": 0.3}])
+    with pytest.raises(ValueError, match="one options dict"):
+        adapter.reset()
 
 
 def test_attributes_methods_and_wrappers():

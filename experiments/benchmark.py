@@ -656,6 +656,8 @@ def _markdown(
     )
     if meta.get("missing"):
         lines += ["", f"**Incomplete**: {meta['missing']} runs of the grid have no evaluation yet."]
+    for failure in meta.get("failures", []):
+        lines.append(f"- failed in the last session: {failure['run']} ({failure['error']})")
     return "\n".join(lines) + "\n"
 
 
@@ -678,10 +680,13 @@ def write_tables(
     else:
         wall_note = f"{wall / 60:.1f} min" if wall else ""
     missing = sum(not run_done(spec, out) for spec in plan_runs(config))
+    failures_file = out / "failures.json"
+    failures = json.loads(failures_file.read_text()) if failures_file.is_file() else []
     atomic_write_text(out / "benchmark.csv", _csv_text(rows))
     atomic_write_text(out / "episodes.csv", _episodes_csv(records))
     atomic_write_text(
-        out / "benchmark.md", _markdown(rows, config, {"missing": missing}, wall_note)
+        out / "benchmark.md",
+        _markdown(rows, config, {"missing": missing, "failures": failures}, wall_note),
     )
     return rows
 
@@ -705,7 +710,8 @@ def run_benchmark(
         reps: Bootstrap replicates of the table's intervals.
 
     Returns:
-        The table's rows.
+        The table's rows. A run that raises is recorded in ``failures.json`` and in the table's
+        notes; the other runs go on.
     """
     config = load_config(config_path)
     out = Path(out)
@@ -718,9 +724,19 @@ def run_benchmark(
     say(f"{done} of {len(runs)} runs already complete", done, len(runs))
     start = time.perf_counter()
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    failures: list[dict[str, str]] = []
+
+    def failed(spec: RunSpec, error: BaseException) -> None:
+        failures.append({"run": _describe(spec), "error": f"{type(error).__name__}: {error}"})
+        say(f"FAILED {_describe(spec)}: {error}", done, len(runs))
+
     if jobs <= 1:
         for spec in todo:
-            execute_run(spec, out, threads)
+            try:
+                execute_run(spec, out, threads)
+            except Exception as error:  # noqa: BLE001 - recorded, the grid goes on
+                failed(spec, error)
+                continue
             done += 1
             say(_describe(spec), done, len(runs))
     else:
@@ -730,9 +746,14 @@ def run_benchmark(
         with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
             futures = {pool.submit(execute_run, spec, str(out), threads): spec for spec in todo}
             for future in as_completed(futures):
-                future.result()
+                try:
+                    future.result()
+                except Exception as error:  # noqa: BLE001 - recorded, the grid goes on
+                    failed(futures[future], error)
+                    continue
                 done += 1
                 say(_describe(futures[future]), done, len(runs))
+    atomic_write_text(out / "failures.json", json.dumps(failures, indent=1))
     sessions_file = out / "sessions.json"
     sessions = json.loads(sessions_file.read_text()) if sessions_file.is_file() else []
     sessions.append(

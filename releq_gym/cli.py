@@ -261,7 +261,10 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
 
         rows = run_benchmark(args.config, args.out, jobs=args.jobs, progress=report)
     print(f"{len(rows)} rows -> {Path(args.out) / 'benchmark.md'}")
-    return 0
+    failures = json.loads((Path(args.out) / "failures.json").read_text())
+    for failure in failures:
+        print(f"releq benchmark: run failed: {failure['run']}: {failure['error']}", file=sys.stderr)
+    return 1 if failures else 0
 
 
 # ---------------------------------------------------------------------------------- figures

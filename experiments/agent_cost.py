@@ -10,6 +10,10 @@ environment id:
   their ratio; the target is at most 2x;
 * the agent's own cost per step (episode with agent minus episode with zero actions, per step).
 
+Both wall-clock (``perf_counter``) and CPU time of this process (``process_time``) are measured;
+on a machine shared with other jobs the CPU-time ratio is the less noisy of the two, and the
+pass/fail line uses it (the wall-clock ratio is printed next to it).
+
 Every episode goes through ``gym.make`` (default wrappers).
 
 ``--range`` also measures what the force bound and the reward threshold need: the scripted agent's
@@ -38,10 +42,10 @@ IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 TARGET_RATIO = 2.0
 
 
-def _episode(env: gym.Env, agent: SpeedControlAgent | None, seed: int) -> float:
+def _episode(env: gym.Env, agent: SpeedControlAgent | None, seed: int, clock=time.perf_counter) -> float:  # noqa: ANN001
     obs, info = env.reset(seed=seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
-    start = time.perf_counter()
+    start = clock()
     if agent is not None:
         agent.reset(obs, info)
     while True:
@@ -49,7 +53,7 @@ def _episode(env: gym.Env, agent: SpeedControlAgent | None, seed: int) -> float:
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
-    return time.perf_counter() - start
+    return clock() - start
 
 
 def build_cost(system, repeats: int) -> float:  # noqa: ANN001
@@ -127,7 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     repeats = 3 if args.quick else 15
     failed = False
     print(
-        f"{'env':<22}{'build/primitive':>17}{'zero ep':>11}{'agent ep':>11}{'ratio':>8}{'agent/step':>13}"
+        f"{'env':<22}{'build/primitive':>17}{'zero ep':>11}{'agent ep':>11}{'ratio':>8}"
+        f"{'agent/step':>13}{'wall ratio':>12}"
     )
     for env_id in IDS:
         env = gym.make(env_id)
@@ -135,22 +140,24 @@ def main(argv: list[str] | None = None) -> int:
         build = build_cost(env.unwrapped.system, 10 * repeats)
         _episode(env, None, 0)  # warm-up (JIT, caches)
         _episode(env, agent, 0)
-        zero_times, agent_times = [], []
-        for r in range(repeats):
-            zero_times.append(_episode(env, None, r))
-            agent_times.append(_episode(env, agent, r))
-        zero, scripted = statistics.median(zero_times), statistics.median(agent_times)
+        times: dict[str, list[float]] = {"zero": [], "agent": [], "zero_wall": [], "agent_wall": []}
+        for r in range(repeats):  # interleaved
+            times["zero"].append(_episode(env, None, r, time.process_time))
+            times["agent"].append(_episode(env, agent, r, time.process_time))
+            times["zero_wall"].append(_episode(env, None, r))
+            times["agent_wall"].append(_episode(env, agent, r))
+        zero, scripted = statistics.median(times["zero"]), statistics.median(times["agent"])
+        wall = statistics.median(times["agent_wall"]) / statistics.median(times["zero_wall"])
         steps = env.unwrapped.max_episode_steps
         ratio = scripted / zero
         failed |= ratio > TARGET_RATIO
         print(
             f"{env_id:<22}{build * 1e3:>14.3f} ms{zero * 1e3:>8.1f} ms{scripted * 1e3:>8.1f} ms"
-            f"{ratio:>7.2f}x{(scripted - zero) / steps * 1e6:>10.2f} us"
+            f"{ratio:>7.2f}x{(scripted - zero) / steps * 1e6:>10.2f} us{wall:>11.2f}x"
         )
         env.close()
-    print(
-        f"target: agent episode <= {TARGET_RATIO}x zero-action episode: {'FAIL' if failed else 'ok'}"
-    )
+    verdict = "FAIL" if failed else "ok"
+    print(f"target: agent episode <= {TARGET_RATIO}x zero-action episode (CPU time): {verdict}")
     if args.range:
         print("\nscripted agent, eps = 0.1, |rho| <= 2, speeds 0.2..0.4 (grid 0.025):")
         for env_id in IDS:

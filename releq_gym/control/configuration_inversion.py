@@ -30,17 +30,32 @@ class ConfigurationInversion:
 
     Attributes:
         sigma, mu: the inputs.
-        w2: ``w^2(t) = e^{-sigma M t} mu sin^2(t) / pi``.
-        u1: the zero signal; u2: ``F_{sigma Q}^{-1}[w^2]``.
+        w2, u1, u2 (properties): ``w^2(t) = e^{-sigma M t} mu sin^2(t) / pi``, the zero signal and
+            ``F_{sigma Q}^{-1}[w^2]``; :meth:`control` is the input ``eps^2 u^2`` in two terms.
     """
 
     sigma: float
     mu: Array
-    w2: AnalyticSignal
-    u1: AnalyticSignal
-    u2: AnalyticSignal
     B: Array
     system: MechanicalSystem = field(repr=False, compare=False, default=None)
+
+    @property
+    def w2(self) -> AnalyticSignal:
+        """``w^2(t) = e^{-sigma M t} mu sin^2(t) / pi``."""
+        m = self.mu.shape[0]
+        half = (self.mu / (2.0 * math.pi))[None, :]  # mu sin^2 t / pi = mu (1 - cos 2t) / (2 pi)
+        series = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([half, -half]))
+        return AnalyticSignal.exp_times(system_data(self.system).exp_M, -self.sigma, 0.0, series)
+
+    @property
+    def u1(self) -> AnalyticSignal:
+        """``u^1 = 0``."""
+        return AnalyticSignal.zero(self.mu.shape[0])
+
+    @property
+    def u2(self) -> AnalyticSignal:
+        """``u^2 = F_{sigma Q}^{-1}[w^2]`` (Lemma 3), built on access."""
+        return F_Q_inverse(self.sigma * system_data(self.system).Q, self.w2)
 
     def control(self, eps: float) -> AnalyticSignal:
         """``u = eps u^1 + eps^2 u^2 = eps^2 u^2``."""
@@ -86,13 +101,5 @@ def configuration_inversion(
     mu = np.array(mu, dtype=float)
     if mu.shape != (system.m,) or not np.all(np.isfinite(mu)):
         raise ValueError(f"mu must be a finite vector of shape ({system.m},), got {mu!r}")
-    m = system.m
-    # mu sin^2(t) / pi = mu (cos(0 t) - cos(2 t)) / (2 pi)
-    half = (mu / (2.0 * math.pi))[None, :]
-    series = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([half, -half]))
-    w2 = AnalyticSignal.exp_times(data.exp_M, -sigma, 0.0, series)
-    u2 = F_Q_inverse(sigma * data.Q, w2, check=False)
     mu.setflags(write=False)
-    return ConfigurationInversion(
-        sigma=sigma, mu=mu, w2=w2, u1=AnalyticSignal.zero(m), u2=u2, B=data.B, system=system
-    )
+    return ConfigurationInversion(sigma=sigma, mu=mu, B=data.B, system=system)

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import numba as nb
+
 from ..mechanics import MechanicalSystem
 from .system_data import system_data
 
@@ -55,6 +57,57 @@ def lambda_of_Z(Z: Array) -> Array:
             out[j, k] = math.copysign(root, Z[j, k]) if Z[j, k] != 0.0 else 0.0
             out[k, j] = root / math.pi
     return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _select(candidates, r, thresholds):  # pragma: no cover - compiled
+    """The loop of Definition 4 on ``candidates[omega - 1, :, i] = int Ad b_i sin(omega s) ds``.
+
+    Sequential selection with Gram-Schmidt (applied twice) for the span test; then the ``beta_ij``
+    (``i < j``) take the smallest free frequencies in increasing order of ``(i, j)``.
+    """
+    K, n, m = candidates.shape
+    alpha = np.zeros((m, r), dtype=np.int64)
+    A_matrix = np.zeros((n, r * m))
+    taken = np.zeros(K + 1, dtype=np.bool_)
+    basis = np.zeros((r * m, n))
+    count = 0
+    omega = 1
+    for h in range(r):
+        for i in range(m):
+            if omega > K:
+                break
+            v = candidates[omega - 1, :, i].copy()
+            residual = v.copy()
+            for _ in range(2):
+                for q in range(count):
+                    dot = 0.0
+                    for a in range(n):
+                        dot += basis[q, a] * residual[a]
+                    for a in range(n):
+                        residual[a] -= dot * basis[q, a]
+            distance = 0.0
+            for a in range(n):
+                distance += residual[a] * residual[a]
+            distance = np.sqrt(distance)
+            if distance > thresholds[i]:
+                alpha[i, h] = omega
+                A_matrix[:, i + h * m] = v
+                taken[omega] = True
+                for a in range(n):
+                    basis[count, a] = residual[a] / distance
+                count += 1
+                omega += 1
+    beta = np.zeros((m, m), dtype=np.int64)
+    free = 1
+    for i in range(m):
+        for j in range(i + 1, m):
+            while taken[free]:
+                free += 1
+            beta[i, j] = free
+            beta[j, i] = free
+            free += 1
+    return alpha, A_matrix, beta
 
 
 @dataclass(frozen=True)
@@ -114,37 +167,8 @@ def forcing_frequencies(
     # the size of Ad_{exp(s sigma xi_re)} on [0, 2 pi]: Frobenius norm at s = 2 pi, at least 1
     end = data.exp_ad.single(two_pi * sigma)
     Ad_norm = max(1.0, math.sqrt(float((end * end).sum())))
-    B = data.B
-    alpha = np.zeros((m, r), dtype=int)
-    A_matrix = np.zeros((n, r * m))
-    free = list(range(1, K + 1))
-    # candidates v(omega, i) = int Ad b_i sin(omega s) ds for all omega, i at once; the sequential
-    # selection of Definition 4 then runs on small Python lists (Gram-Schmidt, applied twice)
-    candidates = (E @ B).tolist()  # [omega - 1][a][i]
-    column_norms = np.sqrt((B * B).sum(axis=0)).tolist()
-    orthonormal: list[list[float]] = []
-    for h in range(r):
-        for i in range(m):
-            if not free:
-                break
-            omega = free[0]
-            v = [row[i] for row in candidates[omega - 1]]
-            residual = v
-            for _ in range(2):
-                for q in orthonormal:
-                    dot = sum(x * y for x, y in zip(q, residual))
-                    residual = [x - dot * y for x, y in zip(residual, q)]
-            distance = math.sqrt(sum(x * x for x in residual))
-            if distance > span_tol * two_pi * column_norms[i] * Ad_norm:
-                alpha[i, h] = omega
-                A_matrix[:, i + h * m] = v
-                free.pop(0)
-                orthonormal.append([x / distance for x in residual])
-    beta = np.zeros((m, m), dtype=int)
-    remaining = iter(free)
-    for i in range(m):
-        for j in range(i + 1, m):
-            beta[i, j] = beta[j, i] = next(remaining)
+    thresholds = span_tol * two_pi * data.B_column_norms * Ad_norm
+    alpha, A_matrix, beta = _select(E @ data.B, r, thresholds)
     return ForcingFrequencies(
         sigma=sigma,
         r=r,

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 import scipy.linalg
 
@@ -70,6 +71,50 @@ def exponential_moments(a: Array, T: float, p_max: int) -> Array:
         values = (powers @ coefficients) * T ** (p + 1.0)  # (S, p)
         for q in range(p_max + 1):
             out[q][small] = values[:, q]
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _moment(a: complex, T: float, p: int) -> complex:  # pragma: no cover - compiled
+    """``int_0^T s^p e^{a s} ds`` (scalar twin of :func:`exponential_moments`)."""
+    z = a * T
+    if abs(z) < 1.0:
+        term = 1.0 + 0.0j
+        total = 0.0j
+        for k in range(26):
+            total += term / (p + k + 1)
+            term = term * z / (k + 1)
+        return T ** (p + 1) * total
+    e = np.exp(z)
+    rec = (e - 1.0) / a
+    for q in range(1, p + 1):
+        rec = (T**q * e - q * rec) / a
+    return rec
+
+
+@nb.njit(cache=True, nogil=True)
+def _trig_integral_kernel(lam, power, C, kappa, T, nu, sine, reverse):  # pragma: no cover
+    """Compiled body of :meth:`SpectralExponential.trig_integral`: ``(F, k*k)`` real."""
+    F = nu.shape[0]
+    K = lam.shape[0]
+    out = np.zeros((F, C.shape[1]))
+    for f in range(F):
+        for j in range(K):
+            total = 0.0j
+            for sign in (1.0, -1.0):
+                if sine:
+                    weight = sign / 2j
+                else:
+                    weight = 0.5 + 0.0j
+                w = 1j * sign * nu[f]
+                if reverse:
+                    value = np.exp(w * T) * _moment(kappa * lam[j] - w, T, power[j])
+                else:
+                    value = _moment(kappa * lam[j] + w, T, power[j])
+                total += weight * value
+            total *= kappa ** power[j]
+            for c in range(C.shape[1]):
+                out[f, c] += (total * C[j, c]).real
     return out
 
 
@@ -179,7 +224,13 @@ class SpectralExponential:
         return self(np.array([float(tau)]))[0]
 
     def trig_integral(
-        self, kappa: float, T: float, nu: Array, kind: str = "sin", reverse: bool = False
+        self,
+        kappa: float,
+        T: float,
+        nu: Array,
+        kind: str = "sin",
+        reverse: bool = False,
+        compiled: bool = True,
     ) -> Array:
         """Closed form of ``int_0^T e^{kappa s X} trig(nu s) ds`` (or ``e^{kappa (T - s) X}``).
 
@@ -189,6 +240,8 @@ class SpectralExponential:
             nu: 1-D array of angular frequencies.
             kind: ``"sin"`` or ``"cos"``.
             reverse: use ``e^{kappa (T - s) X}`` (the kernel of ``bar f^sigma(T)``, Section II).
+            compiled: use the numba kernel (same formulas, scalar loops); ``False`` runs the
+                vectorised NumPy version (:func:`exponential_moments`).
 
         Returns:
             Array of shape ``(len(nu), k, k)``.
@@ -196,6 +249,11 @@ class SpectralExponential:
         if kind not in ("sin", "cos"):
             raise ValueError(f"kind must be 'sin' or 'cos', got {kind!r}")
         nu = np.atleast_1d(np.asarray(nu, dtype=float))
+        if compiled:
+            out = _trig_integral_kernel(
+                self._lambda, self._power, self._C, float(kappa), float(T), nu, kind == "sin", reverse
+            )
+            return out.reshape(nu.shape[0], self.size, self.size)
         lam = kappa * self._lambda  # (K,)
         # trig(nu s) = w_+ e^{i nu s} + w_- e^{-i nu s}
         weights = _SIN_WEIGHTS if kind == "sin" else _COS_WEIGHTS  # (2, 1, 1)

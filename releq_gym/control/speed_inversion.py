@@ -44,9 +44,9 @@ class SpeedInversion:
         frequencies: Definition 4 at ``sigma`` (``alpha``, ``beta``, ``calA``).
         gamma: ``(m, r)``, ``gamma[i, h] = gamma_{i+1, h+1}`` solving (5).
         chi: ``(m,)`` solving (6).
-        w1: ``w^1(t) = y(t) + sum_l gamma_jl sin(alpha_jl t)`` as an analytic signal.
         w1_sine_amplitudes: ``(K, m)``: ``w^1(t) = sum_f a[f - 1] sin(f t)``.
-        u1, u2: the controls of Proposition 7 (analytic signals in ``R^m``).
+        w1, u1, u2 (properties): ``w^1`` and the controls of Proposition 7 as analytic signals in
+            ``R^m``; :meth:`control` is the primitive's input ``eps u^1 + eps^2 u^2`` in two terms.
         residual_5, residual_6: relative residuals of the linear solves (5) and (6).
     """
 
@@ -58,14 +58,29 @@ class SpeedInversion:
     frequencies: ForcingFrequencies
     gamma: Array
     chi: Array
-    w1: AnalyticSignal
     w1_sine_amplitudes: Array
-    u1: AnalyticSignal
-    u2: AnalyticSignal
     residual_5: float
     residual_6: float
     B: Array
     system: MechanicalSystem = field(repr=False, compare=False, default=None)
+
+    @property
+    def w1(self) -> AnalyticSignal:
+        """``w^1(t) = y(t) + sum_l gamma_jl sin(alpha_jl t)``."""
+        a = self.w1_sine_amplitudes
+        return AnalyticSignal.trig(TrigSeries.sines(np.arange(1, a.shape[0] + 1), a))
+
+    @property
+    def u1(self) -> AnalyticSignal:
+        """``u^1 = F_{sigma Q}^{-1}[w^1]`` (Lemma 3), built on access."""
+        return F_Q_inverse(self.sigma * system_data(self.system).Q, self.w1)
+
+    @property
+    def u2(self) -> AnalyticSignal:
+        """``u^2(t) = e^{sigma Q (t - 2 pi)} (chi + z) / (2 pi)``, built on access."""
+        m = self.z.shape[0]
+        constant = TrigSeries(np.zeros(1), np.zeros((1, m)), ((self.chi + self.z) / (2 * math.pi))[None, :])
+        return AnalyticSignal.exp_times(system_data(self.system).exp_Q, self.sigma, -2 * math.pi, constant)
 
     @property
     def alpha(self) -> Array:
@@ -80,7 +95,7 @@ class SpeedInversion:
         # eps u1 = eps (-sigma Q w1 + w1_dot): one trigonometric series; eps^2 u2: one exponential term
         a = self.w1_sine_amplitudes  # (K, m)
         nu = np.arange(1.0, a.shape[0] + 1.0)
-        data = system_data_of(self)
+        data = system_data(self.system)
         trig = TrigSeries(nu, -eps * self.sigma * (a @ data.Q.T), eps * nu[:, None] * a)
         constant = TrigSeries(
             np.zeros(1),
@@ -107,10 +122,10 @@ class _SpeedTables:
     frequencies: ForcingFrequencies
     used: Array  # columns of calA with alpha != 0
     A_used_pinv: Array | None
-    AdB: Array  # (K, n, m): int Ad sin(f s) ds @ B
-    FA_S: Array  # (2K+1, m, m, n): int e^{sigma A (2pi - s)} cos(v s) ds @ <b_j:b_k>
+    AdB_flat: Array  # (n, K*m): [a, (f, j)] = (int Ad sin(f s) ds @ B)[a, j]
+    FA_S: Array  # (2K+1 * m * m, n): int e^{sigma A (2pi - s)} cos(v s) ds @ <b_j:b_k>
     diff_matrix: Array  # (2K+1, K*K): cosine coefficients of sin(f s) sin(g s) products (x2)
-    pair_weights: Array  # (m, m): 1 for j < k, 1/2 for j = k, 0 for j > k
+    pair_weights_flat: Array  # (2K+1 * m * m,): 1 for j < k, 1/2 for j = k, 0 for j > k
     upper: Array  # (m, m): 1 for j < k
 
 
@@ -132,8 +147,9 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
     else:
         A_used_pinv = None
     AdB = freq.Ad_sine_integrals @ data.B  # (K, n, m)
+    AdB_flat = AdB.transpose(1, 0, 2).reshape(system.n, -1)
     F_A = data.exp_A.trig_integral(sigma, 2.0 * math.pi, np.arange(2 * K + 1), "cos", reverse=True)
-    FA_S = np.einsum("vab,jkb->vjka", F_A, data.S)
+    FA_S = np.einsum("vab,jkb->vjka", F_A, data.S).reshape(-1, system.n)
     constant = data.tables.get(("products", K, m))
     if constant is None:
         f = np.arange(1, K + 1)
@@ -151,20 +167,16 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
         frequencies=freq,
         used=used,
         A_used_pinv=A_used_pinv,
-        AdB=AdB,
+        AdB_flat=AdB_flat,
         FA_S=FA_S,
         diff_matrix=constant[0],
-        pair_weights=constant[1],
+        pair_weights_flat=np.tile(constant[1].reshape(-1), 2 * K + 1),
         upper=constant[2],
     )
     if len(data.tables) >= _TABLE_LIMIT:
         data.tables.clear()
     data.tables[key] = tables
     return tables
-
-
-def system_data_of(result: SpeedInversion):  # noqa: ANN201
-    return system_data(result.system)
 
 
 def decompose_eta(system: MechanicalSystem, eta: Array) -> tuple[Array, Array, float]:
@@ -235,7 +247,7 @@ def speed_inversion(
                 amplitudes[freq.beta[j, k] - 1, j] += lam[j, k]
 
     # (5): calA gamma = - int_0^{2pi} Ad_{exp(s sigma xi_re)} B y(s) ds, gamma_ih = 0 where alpha_ih = 0
-    rhs5 = -np.einsum("faj,fj->a", tables.AdB, amplitudes)
+    rhs5 = -(tables.AdB_flat @ amplitudes.reshape(-1))
     gamma_flat = np.zeros(r * m)
     scale5 = two_pi * data.B_max * max(1.0, float(np.abs(lam).max()))
     if tables.A_used_pinv is not None:
@@ -258,9 +270,9 @@ def speed_inversion(
     outer = 0.5 * (amplitudes[:, None, :, None] * amplitudes[None, :, None, :])  # (f, g, j, k)
     cos_coef = tables.diff_matrix @ outer.reshape(K * K, m * m)  # (2K+1, m*m)
     # G[j, k] = int_0^{2pi} e^{sigma A (2pi - s)} w_j w_k ds  ->  contracted with <b_j:b_k>
-    FS = tables.FA_S  # (2K+1, m, m, n): F_A[v] @ S[j, k]
-    weights = cos_coef.reshape(-1, m, m) * tables.pair_weights[None]
-    rhs6 = np.einsum("vjk,vjka->a", weights, FS)
+    FS = tables.FA_S  # rows (v, j, k): F_A[v] @ S[j, k]
+    weights = cos_coef.reshape(-1) * tables.pair_weights_flat
+    rhs6 = weights @ FS
     rhs6 -= two_pi * (cos_coef[0].reshape(m, m) * tables.upper).reshape(-1) @ S.reshape(m * m, n)
     chi = data.B_pinv @ rhs6
     d = B @ chi - rhs6
@@ -271,10 +283,6 @@ def speed_inversion(
             f"relative residual {residual_6:.2e}"
         )
 
-    w1 = AnalyticSignal.trig(TrigSeries.sines(np.arange(1, K + 1), amplitudes))
-    u1 = F_Q_inverse(sigma * data.Q, w1, check=False)
-    constant = TrigSeries(np.zeros(1), np.zeros((1, m)), ((chi + z) / two_pi)[None, :])
-    u2 = AnalyticSignal.exp_times(data.exp_Q, sigma, -two_pi, constant)
     eta.setflags(write=False)
     return SpeedInversion(
         sigma=sigma,
@@ -285,10 +293,7 @@ def speed_inversion(
         frequencies=freq,
         gamma=gamma,
         chi=chi,
-        w1=w1,
         w1_sine_amplitudes=amplitudes,
-        u1=u1,
-        u2=u2,
         residual_5=residual_5,
         residual_6=residual_6,
         B=B,

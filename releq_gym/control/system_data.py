@@ -53,6 +53,7 @@ class SystemData:
     Phi_pinv: Array
     B_pinv: Array
     B_max: float
+    B_column_norms: Array
     basis_inv: Array | None
     #: per-speed tables of Proposition 7 (Definition 4 and the integrals of (5), (6)), by sigma
     tables: dict = field(default_factory=dict, repr=False)
@@ -97,6 +98,7 @@ def system_data(system: MechanicalSystem) -> SystemData:
             Phi_pinv=np.linalg.pinv(Phi),
             B_pinv=np.linalg.pinv(B),
             B_max=float(np.abs(B).max()),
+            B_column_norms=np.sqrt((B * B).sum(axis=0)),
             basis_inv=(
                 np.linalg.inv(np.column_stack([B, system.xi_re]))
                 if report.holds("assumption_5", "standing")

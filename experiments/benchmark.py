@@ -333,22 +333,30 @@ def load_config(path: str | os.PathLike[str], check_envs: bool = True) -> Benchm
 
 
 def plan_runs(config: BenchmarkConfig) -> list[RunSpec]:
-    """Every (agent, env, seed) cell of the grid, in the config's order of agents."""
+    """Every (agent, env, seed) cell of the grid, in the config's order of agents.
+
+    Trained agents run seed by seed over the environments (seed 0 on every env, then seed 1, ...),
+    so that a benchmark stopped early still has every environment covered.
+    """
     runs: list[RunSpec] = []
     for agent in config.agents:
-        for env_id in config.envs:
-            for seed in agent.seeds if agent.trained else (None,):
-                runs.append(
-                    RunSpec(
-                        agent=agent,
-                        env_id=env_id,
-                        seed=seed,
-                        env_kwargs=dict(config.env_kwargs),
-                        episodes=agent.episodes or config.episodes,
-                        eval_seed=config.seed,
-                        speed_tolerance=config.speed_tolerance,
-                    )
+        cells = (
+            [(env_id, seed) for seed in agent.seeds for env_id in config.envs]
+            if agent.trained
+            else [(env_id, None) for env_id in config.envs]
+        )
+        for env_id, seed in cells:
+            runs.append(
+                RunSpec(
+                    agent=agent,
+                    env_id=env_id,
+                    seed=seed,
+                    env_kwargs=dict(config.env_kwargs),
+                    episodes=agent.episodes or config.episodes,
+                    eval_seed=config.seed,
+                    speed_tolerance=config.speed_tolerance,
                 )
+            )
     return runs
 
 

@@ -229,10 +229,14 @@ class _SingleBench:
         return len(actions) / (time.perf_counter() - start)
 
 
-def bench_single(ids: Sequence[str], settings: Settings, tick: Callable[[str], None]) -> list[dict[str, Any]]:
+def bench_single(
+    ids: Sequence[str], settings: Settings, tick: Callable[[str], None]
+) -> list[dict[str, Any]]:
     names = [env_id for env_id in (*ids, *SINGLE_REFERENCES)]
     benches = {name: _SingleBench(name, settings.single_steps) for name in names}
-    samples = _interleaved(names, settings.repeats, lambda n: benches[n](), lambda n: tick(f"(a) single {n}"))
+    samples = _interleaved(
+        names, settings.repeats, lambda n: benches[n](), lambda n: tick(f"(a) single {n}")
+    )
     for bench in benches.values():
         bench.env.close()
     reference = {name: _median(samples[name]) for name in SINGLE_REFERENCES}
@@ -283,13 +287,18 @@ class _BatchBench:
         return self.steps * self.num_envs / (time.perf_counter() - start)
 
 
-def bench_batched(ids: Sequence[str], settings: Settings, tick: Callable[[str], None]) -> list[dict[str, Any]]:
+def bench_batched(
+    ids: Sequence[str], settings: Settings, tick: Callable[[str], None]
+) -> list[dict[str, Any]]:
     rows = []
     names = [*ids, BATCH_REFERENCE]
     for num_envs in settings.batch_sizes:
         benches = {name: _BatchBench(name, num_envs, settings.batch_seconds) for name in names}
         samples = _interleaved(
-            names, settings.repeats, lambda n: benches[n](), lambda n: tick(f"(b) batched {n} N={num_envs}")
+            names,
+            settings.repeats,
+            lambda n, benches=benches: benches[n](),
+            lambda n, size=num_envs: tick(f"(b) batched {n} N={size}"),
         )
         reference = _median(samples[BATCH_REFERENCE])
         for name in names:
@@ -320,7 +329,9 @@ def _ppo_env(name: str, settings: Settings) -> Any:
         from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
         # render_mode=None: SB3 defaults to "rgb_array", which may cost per step
-        return sb3_make_vec_env(env_id, n_envs=settings.ppo_envs, seed=0, env_kwargs={"render_mode": None})
+        return sb3_make_vec_env(
+            env_id, n_envs=settings.ppo_envs, seed=0, env_kwargs={"render_mode": None}
+        )
     from releq_gym.sb3 import make_vec_env
 
     return make_vec_env(env_id, settings.ppo_envs, seed=0)
@@ -341,7 +352,9 @@ def _ppo_run(name: str, settings: Settings) -> float:
     return steps / elapsed
 
 
-def bench_ppo(ids: Sequence[str], settings: Settings, tick: Callable[[str], None]) -> list[dict[str, Any]]:
+def bench_ppo(
+    ids: Sequence[str], settings: Settings, tick: Callable[[str], None]
+) -> list[dict[str, Any]]:
     names = [PPO_REFERENCE, *ids, *(f"{env_id}@dummy" for env_id in ids)]
     _ppo_run(PPO_REFERENCE, Settings.quick())  # warm-up: torch kernels, imports
     samples = _interleaved(
@@ -428,7 +441,9 @@ def memory_probe(env_id: str, num_envs: int, steps: int) -> dict[str, Any]:
     return row
 
 
-def bench_memory(ids: Sequence[str], settings: Settings, tick: Callable[[str], None]) -> list[dict[str, Any]]:
+def bench_memory(
+    ids: Sequence[str], settings: Settings, tick: Callable[[str], None]
+) -> list[dict[str, Any]]:
     """Fresh subprocesses: one per id (full mode; the RSS growth is only clean there) or one for
     all ids in turn (quick mode; tracemalloc is per id either way, RSS reuses freed pages)."""
     names = [*ids, BATCH_REFERENCE]
@@ -448,7 +463,9 @@ def bench_memory(ids: Sequence[str], settings: Settings, tick: Callable[[str], N
         result = subprocess.run(command, capture_output=True, text=True, cwd=root, check=False)
         if result.returncode != 0:
             error = result.stderr[-2000:]
-            rows += [{"env_id": name, "num_envs": settings.memory_n, "error": error} for name in group]
+            rows += [
+                {"env_id": name, "num_envs": settings.memory_n, "error": error} for name in group
+            ]
         else:
             rows += json.loads(result.stdout.strip().splitlines()[-1])
         for name in group:
@@ -507,7 +524,13 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
             "(a) Single environment through gym.make, random actions",
             ["env", "steps/s", "us/step", "x Pendulum-v1", "x CartPole-v1"],
             [
-                [r["env_id"], _fmt(r["steps_per_s"], 0), _fmt(r["us_per_step"], 1), _fmt(r["ratio_pendulum"]), _fmt(r["ratio_cartpole"])]
+                [
+                    r["env_id"],
+                    _fmt(r["steps_per_s"], 0),
+                    _fmt(r["us_per_step"], 1),
+                    _fmt(r["ratio_pendulum"]),
+                    _fmt(r["ratio_cartpole"]),
+                ]
                 for r in results["single"]
             ],
         )
@@ -517,7 +540,14 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
             "(b) Batched environment (gym.make_vec, vector_entry_point), env steps/s",
             ["env", "vector env", "N", "env steps/s", "us/batch step", "x CartPoleVectorEnv"],
             [
-                [r["env_id"], r["vector_env"], str(r["num_envs"]), _fmt(r["steps_per_s"], 0), _fmt(r["us_per_batch_step"], 1), _fmt(r["ratio_cartpole"])]
+                [
+                    r["env_id"],
+                    r["vector_env"],
+                    str(r["num_envs"]),
+                    _fmt(r["steps_per_s"], 0),
+                    _fmt(r["us_per_batch_step"], 1),
+                    _fmt(r["ratio_cartpole"]),
+                ]
                 for r in results["batched"]
             ],
         )
@@ -526,7 +556,10 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
         (
             "(c) SB3 PPO training throughput (default hyperparameters, 1 torch thread)",
             ["env", "vec env", "env steps/s", "x Pendulum-v1"],
-            [[r["env_id"], r["vec_env"], _fmt(r["steps_per_s"], 0), _fmt(r["ratio_pendulum"])] for r in results["ppo"]],
+            [
+                [r["env_id"], r["vec_env"], _fmt(r["steps_per_s"], 0), _fmt(r["ratio_pendulum"])]
+                for r in results["ppo"]
+            ],
         )
     )
     memory_rows = []
@@ -555,7 +588,10 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
         (
             "Targets",
             ["target", "measured", "required", "met"],
-            [[t["name"], _fmt(t["value"]), f">= {t['target']}", "yes" if t["met"] else "NO"] for t in results["targets"]],
+            [
+                [t["name"], _fmt(t["value"]), f">= {t['target']}", "yes" if t["met"] else "NO"]
+                for t in results["targets"]
+            ],
         )
     )
     return out
@@ -563,18 +599,20 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
 
 def to_markdown(results: dict[str, Any]) -> str:
     machine = results["machine"]
+    settings = results["settings"]
+    command = "python -m experiments.perf" + (" --quick" if settings["quick"] else "")
     lines = [
         "# Performance benchmark",
         "",
-        f"`python -m experiments.perf{' --quick' if results['settings']['quick'] else ''}`, "
-        f"{results['started_utc']} UTC, {results['duration_s']:.0f} s. Medians over "
-        f"{results['settings']['repeats']} interleaved repeats (PPO: {results['settings']['ppo_repeats']}, "
-        f"{results['settings']['ppo_timesteps']} timesteps, {results['settings']['ppo_envs']} env).",
+        f"`{command}`, {results['started_utc']} UTC, {results['duration_s']:.0f} s. Medians over "
+        f"{settings['repeats']} interleaved repeats (PPO: {settings['ppo_repeats']}, "
+        f"{settings['ppo_timesteps']} timesteps, {settings['ppo_envs']} env).",
         "",
         f"Machine: {machine['cpu']}, {machine['logical_cores']} logical cores "
-        f"(load {machine['load_average_1min']} at start), {machine['platform']}; Python {machine['python']}, "
-        f"NumPy {machine['numpy']}, numba {machine['numba']}, Gymnasium {machine['gymnasium']}, "
-        f"SB3 {machine['stable_baselines3']}, torch {machine['torch']}.",
+        f"(load {machine['load_average_1min']} at start), {machine['platform']}; "
+        f"Python {machine['python']}, NumPy {machine['numpy']}, numba {machine['numba']}, "
+        f"Gymnasium {machine['gymnasium']}, SB3 {machine['stable_baselines3']}, "
+        f"torch {machine['torch']}.",
         "",
     ]
     for title, header, rows in tables(results):
@@ -626,7 +664,9 @@ def write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def run(settings: Settings, ids: Sequence[str], quick: bool, sections: Sequence[str], progress: bool) -> dict[str, Any]:
+def run(
+    settings: Settings, ids: Sequence[str], quick: bool, sections: Sequence[str], progress: bool
+) -> dict[str, Any]:
     import gymnasium  # noqa: F401
 
     import releq_gym  # noqa: F401 - registers the ids
@@ -686,22 +726,38 @@ SECTIONS = ("single", "batched", "ppo", "memory")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m experiments.perf", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="tiny workloads (tests/CI): checks the pipeline, not the speed")
-    parser.add_argument("--json", type=Path, default=None, metavar="PATH", help="write all results (with every repeat) as JSON, atomically")
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.perf", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="tiny workloads (tests/CI): checks the pipeline, not the speed",
+    )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="write all results (with every repeat) as JSON, atomically",
+    )
     parser.add_argument(
         "--markdown",
         type=Path,
         default=None,
         metavar="PATH",
-        help=f"Markdown table (default {DEFAULT_MARKDOWN.relative_to(Path.cwd()) if DEFAULT_MARKDOWN.is_relative_to(Path.cwd()) else DEFAULT_MARKDOWN}; "
-        "--quick writes none unless asked)",
+        help="Markdown tables (default experiments/results/perf.md; --quick writes none unless "
+        "asked)",
     )
-    parser.add_argument("--ids", nargs="+", default=list(OUR_IDS), help="environment ids to measure")
+    parser.add_argument(
+        "--ids", nargs="+", default=list(OUR_IDS), help="environment ids to measure"
+    )
     parser.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS))
     parser.add_argument("--repeats", type=int, default=None, help="override the number of repeats")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--memory-probe", nargs="+", metavar="N STEPS ENV_ID", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--memory-probe", nargs="+", metavar="N STEPS ENV_ID", help=argparse.SUPPRESS
+    )
     args = parser.parse_args(argv)
 
     if args.memory_probe:
@@ -711,11 +767,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     settings = Settings.quick() if args.quick else Settings.full()
     if args.repeats is not None:
-        settings = Settings(**{**settings.__dict__, "repeats": args.repeats, "ppo_repeats": args.repeats})
+        settings = Settings(
+            **{**settings.__dict__, "repeats": args.repeats, "ppo_repeats": args.repeats}
+        )
     progress = not args.no_progress and sys.stderr.isatty()
     results = run(settings, args.ids, args.quick, args.sections, progress)
     print_tables(results)
-    markdown_path = args.markdown if args.markdown is not None else (None if args.quick else DEFAULT_MARKDOWN)
+    markdown_path = (
+        args.markdown if args.markdown is not None else (None if args.quick else DEFAULT_MARKDOWN)
+    )
     if markdown_path is not None:
         write_atomic(markdown_path, to_markdown(results) + "\n")
         print(f"Markdown: {markdown_path}")

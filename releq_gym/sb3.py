@@ -113,14 +113,14 @@ def split_vector_info(
         # every key set for every environment: build the dicts row by row, in C loops
         if not names:
             return [{} for _ in range(num_envs)]
-        return [dict(zip(names, row)) for row in zip(*columns)]
+        return [dict(zip(names, row, strict=True)) for row in zip(*columns, strict=True)]
     infos: list[dict[str, Any]] = [{} for _ in range(num_envs)]
-    for key, values, present in zip(names, columns, presence):
+    for key, values, present in zip(names, columns, presence, strict=True):
         if present is None:
-            for env_info, env_value in zip(infos, values):
+            for env_info, env_value in zip(infos, values, strict=True):
                 env_info[key] = env_value
         else:
-            for env_info, env_value, is_set in zip(infos, values, present):
+            for env_info, env_value, is_set in zip(infos, values, present, strict=True):
                 if is_set:
                     env_info[key] = env_value
     return infos
@@ -148,7 +148,7 @@ def _same(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return bool(np.array_equal(a, b))
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
-        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
     return bool(a == b)
 
 
@@ -206,9 +206,7 @@ class VecEnvAdapter(VecEnv):
         seeds = self._seeds
         if any(seed is not None for seed in seeds):
             first = seeds[0]
-            if first is not None and all(
-                seed == first + index for index, seed in enumerate(seeds)
-            ):
+            if first is not None and all(seed == first + index for index, seed in enumerate(seeds)):
                 arguments["seed"] = int(first)  # sub-environment i gets first + i
             else:
                 arguments["seed"] = [None if seed is None else int(seed) for seed in seeds]
@@ -254,10 +252,14 @@ class VecEnvAdapter(VecEnv):
             # the vector env already reset them: the top-level info of a finished env is its
             # reset info, its step info is in final_info
             final_obs, final_info = info["final_obs"], info.get("final_info", {})
-            info = {k: v for k, v in info.items() if k.lstrip("_") not in ("final_obs", "final_info")}
+            info = {
+                k: v for k, v in info.items() if k.lstrip("_") not in ("final_obs", "final_info")
+            }
             infos = split_vector_info(info, self.num_envs, self.info_keys)
-            step_infos = split_vector_info(_select(final_info, finished), len(finished), self.info_keys)
-            for index, step_info in zip(finished, step_infos):
+            step_infos = split_vector_info(
+                _select(final_info, finished), len(finished), self.info_keys
+            )
+            for index, step_info in zip(finished, step_infos, strict=True):
                 self.reset_infos[index] = infos[index]
                 infos[index] = step_info
                 terminal_observations.append(np.array(final_obs[index], copy=True))
@@ -270,20 +272,22 @@ class VecEnvAdapter(VecEnv):
             if not self._reset_mask_checked:
                 self._check_reset_mask(observations, reset_observations, dones)
             observations[finished] = reset_observations[finished]
-            reset_infos = split_vector_info(_select(reset_info, finished), len(finished), self.info_keys)
-            for index, reset_info_i in zip(finished, reset_infos):
+            reset_infos = split_vector_info(
+                _select(reset_info, finished), len(finished), self.info_keys
+            )
+            for index, reset_info_i in zip(finished, reset_infos, strict=True):
                 self.reset_infos[index] = reset_info_i
 
         self._episode_returns += rewards  # float64, summed in the same order as Monitor
         self._episode_lengths += 1
-        for env_info, time_limit in zip(infos, (truncated & ~terminated).tolist()):
+        for env_info, time_limit in zip(infos, (truncated & ~terminated).tolist(), strict=True):
             env_info["TimeLimit.truncated"] = time_limit
         if finished:
             now = round(time.time() - self.t_start, 6)
             returns = self._episode_returns[finished].tolist()
             lengths = self._episode_lengths[finished].tolist()
             for index, terminal_observation, episode_return, length in zip(
-                finished, terminal_observations, returns, lengths
+                finished, terminal_observations, returns, lengths, strict=True
             ):
                 env_info = infos[index]
                 env_info["terminal_observation"] = terminal_observation
@@ -351,7 +355,11 @@ class VecEnvAdapter(VecEnv):
         setattr(self.venv.unwrapped, attr_name, value)
 
     def env_method(
-        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
     ) -> list[Any]:
         """Call a method of each requested sub-environment.
 
@@ -386,7 +394,8 @@ class VecEnvAdapter(VecEnv):
         if self.render_mode != "rgb_array":
             warnings.warn(
                 f"The render mode is {self.render_mode}, but this method assumes it is "
-                "`rgb_array` to obtain images."
+                "`rgb_array` to obtain images.",
+                stacklevel=2,
             )
             return [None for _ in range(self.num_envs)]
         frames = self.venv.render()

@@ -38,7 +38,16 @@ def test_quick_run_end_to_end(tmp_path):
 
     results = json.loads(json_path.read_text())
     assert not list(json_path.parent.glob(".*.tmp"))  # atomic write left no temporary file
-    assert {"machine", "settings", "single", "batched", "ppo", "memory", "targets", "duration_s"} <= set(results)
+    assert {
+        "machine",
+        "settings",
+        "single",
+        "batched",
+        "ppo",
+        "memory",
+        "targets",
+        "duration_s",
+    } <= set(results)
     for key in ("cpu", "logical_cores", "python", "numpy", "numba", "gymnasium"):
         assert results["machine"][key]
     ids = list(perf.OUR_IDS)

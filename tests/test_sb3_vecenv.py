@@ -65,7 +65,9 @@ def _compare(adapter, reference, steps: int, seed: int, exact: bool, info_keys=(
 
     close(adapter.reset(), reference.reset())
     episodes = 0
-    for t, action in enumerate(_random_actions(adapter.action_space, adapter.num_envs, steps, seed)):
+    for t, action in enumerate(
+        _random_actions(adapter.action_space, adapter.num_envs, steps, seed)
+    ):
         obs, rewards, dones, infos = adapter.step(action)
         ref_obs, ref_rewards, ref_dones, ref_infos = reference.step(action)
         assert obs.dtype == ref_obs.dtype and obs.shape == ref_obs.shape
@@ -77,7 +79,7 @@ def _compare(adapter, reference, steps: int, seed: int, exact: bool, info_keys=(
         close(rewards.astype(np.float32), ref_rewards, err_msg=f"step {t}")
         np.testing.assert_array_equal(dones, ref_dones, err_msg=f"step {t}")
         assert len(infos) == adapter.num_envs
-        for index, (info, ref_info) in enumerate(zip(infos, ref_infos)):
+        for index, (info, ref_info) in enumerate(zip(infos, ref_infos, strict=True)):
             assert set(info) == set(ref_info), (t, index)
             assert info["TimeLimit.truncated"] == ref_info["TimeLimit.truncated"]
             for key in info_keys:
@@ -105,7 +107,9 @@ def test_matches_dummy_vec_env_over_monitor(env_id):
     assert adapter.action_space == reference.action_space
     # 100 steps: every sub-env finishes two 40-step episodes (terminal obs, stats, reset in the
     # same step) and the comparison runs across the resets
-    episodes = _compare(adapter, reference, 100, seed, exact=False, info_keys=("g", "xi", "t", "force"))
+    episodes = _compare(
+        adapter, reference, 100, seed, exact=False, info_keys=("g", "xi", "t", "force")
+    )
     assert episodes == 2 * n_envs
 
 
@@ -171,7 +175,9 @@ def test_reset_mask_resets_only_the_masked_envs(env_id):
 def test_reset_mask_cancels_the_pending_next_step_autoreset(env_id):
     """After a masked reset of finished envs, the next step uses the action (no autoreset)."""
     n_envs = 2
-    venv = gym.make_vec(env_id, n_envs, vectorization_mode="vector_entry_point", max_episode_steps=3)
+    venv = gym.make_vec(
+        env_id, n_envs, vectorization_mode="vector_entry_point", max_episode_steps=3
+    )
     venv.reset(seed=1)
     action = np.full((n_envs, *venv.single_action_space.shape), 0.5, dtype=np.float32)
     for _ in range(3):
@@ -246,7 +252,11 @@ def test_info_keys_and_split():
     assert set(infos[0]) == {"speed", "TimeLimit.truncated"}
     _, _, dones, infos = adapter.step(np.zeros((2, 2), dtype=np.float32))
     assert dones.all() and {"terminal_observation", "episode"} <= set(infos[1])
-    info = {"a": np.arange(3), "_a": np.array([True, False, True]), "b": {"c": np.ones(3), "_c": np.ones(3, bool)}}
+    info = {
+        "a": np.arange(3),
+        "_a": np.array([True, False, True]),
+        "b": {"c": np.ones(3), "_c": np.ones(3, bool)},
+    }
     split = split_vector_info(info, 3)
     assert split[1] == {"b": {"c": 1.0}} and split[2]["a"] == 2
 
@@ -255,7 +265,9 @@ def test_render_rgb_array_tiles_the_frames():
     """The batched env does not render: make_vec_env falls back to rendering single envs."""
     adapter = make_vec_env(OUR_IDS[0], 2, seed=0, render_mode="rgb_array")
     assert adapter.render_mode == "rgb_array"
-    np.testing.assert_allclose(adapter.reset(), make_vec_env(OUR_IDS[0], 2, seed=0).reset(), atol=1e-7)
+    np.testing.assert_allclose(
+        adapter.reset(), make_vec_env(OUR_IDS[0], 2, seed=0).reset(), atol=1e-7
+    )
     adapter.step(np.zeros((2, 2), dtype=np.float32))
     image = adapter.render()
     assert isinstance(image, np.ndarray) and image.ndim == 3 and image.shape[2] == 3
@@ -332,7 +344,9 @@ def test_core_works_without_stable_baselines3():
         print("ok")
         """
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().endswith("ok")
     # and the core does not pull SB3 (nor torch) in by itself
@@ -340,6 +354,8 @@ def test_core_works_without_stable_baselines3():
         "import sys, gymnasium as gym, releq_gym; gym.make('ReleqSatellite-v0');"
         "print('stable_baselines3' in sys.modules, 'torch' in sys.modules)"
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["False", "False"]

@@ -15,7 +15,8 @@ episode per setting is the whole story), evaluation seed ``10_000``:
   effort/time trade-off); its episodes last ``--mpc-duration`` time units;
 * PPO at every trained checkpoint found by ``--ppo`` globs (default: ``runs/ppo/<env>/seed_*``
   and ``experiments/results/*/runs/ppo/<env>/seed_*``, each ``model.zip``, ``best_model.zip`` and
-  ``checkpoints/model_*.zip``); skipped with a note when there are none.
+  ``checkpoints/model_*.zip``), on the default episode length ``64 pi``; skipped with a note when
+  there are none.
 
 ``time_to_target``, ``control_effort`` (``int |u|^2 dt`` over the episode) and ``peak_force`` are
 the evaluation loop's metrics (speed tolerance :data:`agents.evaluation.SPEED_TOLERANCE`). Episodes
@@ -44,6 +45,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 ENV_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 EVAL_SEED = 10_000
 PRIMITIVE = 4.0 * math.pi
+DEFAULT_DURATION = 64.0 * math.pi  # the environments' default episode (PPO is trained on it)
 COLUMNS = (
     "env_id",
     "agent",
@@ -367,6 +369,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ("H=50x4", {"horizon": 50}),
             ("H=25x4 w_force x100", {"horizon": 25, "cost": {"scale": {"w_force": 100.0}}}),
             ("H=25x4 w_force x1e4", {"horizon": 25, "cost": {"scale": {"w_force": 1.0e4}}}),
+            ("H=25x4 w_force x1e5", {"horizon": 25, "cost": {"scale": {"w_force": 1.0e5}}}),
         ]
         mpc_duration = args.mpc_duration or 40.0
     args.out.mkdir(parents=True, exist_ok=True)
@@ -377,7 +380,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{env_id}: speed {args.initial} -> {args.target}")
         rows += scripted_points(env_id, eps_values, args.initial, args.target)
         rows += mpc_points(env_id, mpc_settings, mpc_duration, args.initial, args.target)
-        rows += ppo_points(env_id, args.ppo, mpc_duration, args.initial, args.target)
+        rows += ppo_points(env_id, args.ppo, DEFAULT_DURATION, args.initial, args.target)
     elapsed = time.perf_counter() - t0
     from agents.evaluation import SPEED_TOLERANCE
 

@@ -259,7 +259,15 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         def report(message: str, done: int, _total: int) -> None:
             progress.update(task, completed=done, description=f"{config.name}: {message}")
 
-        rows = run_benchmark(args.config, args.out, jobs=args.jobs, progress=report)
+        try:
+            rows = run_benchmark(args.config, args.out, jobs=args.jobs, progress=report)
+        except KeyboardInterrupt:
+            print(
+                "releq benchmark: interrupted; run the same command again to resume "
+                "(complete runs are skipped, training resumes from its last checkpoint)",
+                file=sys.stderr,
+            )
+            return 130
     print(f"{len(rows)} rows -> {Path(args.out) / 'benchmark.md'}")
     failures = json.loads((Path(args.out) / "failures.json").read_text())
     for failure in failures:
@@ -436,6 +444,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate_as_interrupt() -> None:
+    """Treat SIGTERM like Ctrl-C, so that an interrupted run records its session and says how to
+    resume (only in the main thread; a no-op elsewhere)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def handler(_signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``releq`` console script."""
     parser = build_parser()
@@ -451,6 +474,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     prog = f"releq {args.command}"
     from agents.sb3_agents import ConfigError
 
+    _terminate_as_interrupt()
     try:
         return int(args.func(args))
     except (UsageError, ConfigError, FileNotFoundError, ValueError) as error:

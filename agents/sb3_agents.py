@@ -494,10 +494,12 @@ def load_sb3_agent(
         ConfigError: If the run's algorithm differs from ``algo``.
     """
     model_path = resolve_model_path(path)
-    config_file = model_path.parent / "config.yml"
     config: dict[str, Any] = {}
-    if config_file.is_file():
-        config = yaml.safe_load(config_file.read_text(encoding="utf-8")) or {}
+    # the run directory's config.yml: next to model.zip / best_model.zip, or above checkpoints/
+    for config_file in (model_path.parent / "config.yml", model_path.parent.parent / "config.yml"):
+        if config_file.is_file():
+            config = yaml.safe_load(config_file.read_text(encoding="utf-8")) or {}
+            break
     saved_algo = config.get("algo")
     if algo is not None and saved_algo is not None and saved_algo != algo:
         raise ConfigError(f"{model_path} was trained with {saved_algo}, not {algo}")

@@ -887,6 +887,7 @@ def train(
     remaining = total - int(model.num_timesteps)
     sessions = list(status.get("sessions", []))
     start = time.perf_counter()
+    cpu_start = time.process_time()
     run.write_status({"complete": False, "sessions": sessions})
     if remaining > 0:
         try:
@@ -904,6 +905,7 @@ def train(
                     "from": resumed_from or 0,
                     "to": int(model.num_timesteps),
                     "seconds": time.perf_counter() - start,
+                    "cpu_seconds": time.process_time() - cpu_start,
                     "interrupted": True,
                 }
             )
@@ -921,7 +923,14 @@ def train(
     normalizer = model.get_vec_normalize_env()
     if normalizer is not None:
         _save_pickle(normalizer, out / "vecnormalize.pkl")
-    sessions.append({"from": resumed_from or 0, "to": int(model.num_timesteps), "seconds": seconds})
+    sessions.append(
+        {
+            "from": resumed_from or 0,
+            "to": int(model.num_timesteps),
+            "seconds": seconds,
+            "cpu_seconds": time.process_time() - cpu_start,
+        }
+    )
     train_seconds = float(sum(s["seconds"] for s in sessions))
     run.write_status(
         {

@@ -45,7 +45,9 @@ solver:
   acceptable_tol: 1.0e-4
   acceptable_iter: 5
   max_iter: 100
+  # Limits per re-plan in seconds (IPOPT's CPU and wall clocks); hitting one is a failed solve.
   max_cpu_time: 2.0
+  max_wall_time: 4.0
   linear_solver: mumps
   # true: also warm-start the multipliers (shifted like the plan) with IPOPT's
   # warm_start_init_point and mu_init = 1e-4; halves the iterations at steady state (4 -> 2).

@@ -9,12 +9,12 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
       ``xi``, so ``ad(xi) = sum_i xi_i ad(e_i)`` with the numeric ``group.ad(e_i)``).
     * Configuration (documented local reduction): the pose error ``h = g_ref^{-1} g`` as a full
       ``3 x 3`` matrix (rotation matrix on SO(3), homogeneous matrix on SE(2)) with eq. (1),
-      ``h_dot = h hat(xi)``. The reference moves along the relative equilibrium,
-      ``g_ref(t) = g_ref(0) exp(s(t) xi_re)``, and the environment's pose error is the class of
-      ``h`` modulo ``exp(s xi_re)`` on the left, so propagating ``h(0) = g_ref(0)^{-1} g(0)`` with
-      eq. (1) alone gives the right class at every time in the horizon. Entries of ``h`` are
-      integrated with RK4, which leaves the group by ``O(dt^5)`` per step: negligible over one
-      horizon, and ``h`` is re-measured at every re-plan.
+      ``h_dot = h hat(xi)``. The environment's pose error is the class of ``h`` modulo
+      ``exp(s xi_re)`` on the left, so it does not matter whether ``g_ref`` stays fixed (as in
+      the environments) or moves along the relative equilibrium, ``g_ref(0) exp(s(t) xi_re)``:
+      propagating ``h(0) = g_ref^{-1} g(0)`` with eq. (1) gives the right class at every time.
+      Entries of ``h`` are integrated with RK4, which leaves the group by ``O(dt^5)`` per step:
+      negligible over one horizon, and ``h`` is re-measured at every re-plan.
     * Transverse pose error, smooth surrogates with the same second-order term as the
       environment's ``|pose error|^2``:
       SO(3): ``|h^T n - n|^2 = 2 (1 - cos tilt)`` with ``n = xi_re / |xi_re|`` (the spin axis);
@@ -37,7 +37,8 @@ Cost (mapping to the environment's reward)
     force: removing a speed error ``e`` costs ``O(e)`` (transverse velocity) but saves ``O(e^2)``,
     so the reward's weights alone make any finite-horizon MPC stop at an offset of order
     ``w_transverse / (w_speed T)`` (about 0.015 on the satellite, above the evaluation's 1e-2
-    tolerance). The action bound ``|action_i| <= 1`` is a hard box constraint.
+    tolerance); with the default ``terminal_speed_weight`` the residual is about 7e-4 (planar) and
+    1.4e-3 (satellite). The action bound ``|action_i| <= 1`` is a hard box constraint.
 
 Receding horizon
     Re-plans every ``replan_every`` environment steps from the measured ``info["xi"]``,
@@ -48,7 +49,10 @@ Receding horizon
     ``u = 0`` is a stationary point of the NLP on the relative equilibrium (the speed is not
     linearly controllable, Assumption 1), so an all-zero initial guess would stall IPOPT there. When
     the warm start is (nearly) zero and the speed is off target, the initial guess is seeded with
-    small out-of-phase sinusoids (a Lie-bracket excitation), rolled out through the model.
+    small out-of-phase sinusoids (a Lie-bracket excitation), rolled out through the model. If
+    IPOPT still returns a zero plan from that seed (a local minimum of the finite-horizon cost),
+    the agent re-seeds only once the speed error has doubled, so it does not pay for a seeded
+    solve at every re-plan.
 
 Failures
     A failed solve (IPOPT status other than solved / solved to acceptable level, e.g. the CPU-time

@@ -134,3 +134,34 @@ def test_injected_solver_failure_uses_previous_plan():
     assert stats["last_status"].startswith("exception: RuntimeError")
     # past the end of the stale plan: zero force
     assert np.all(agent._planned_action(agent._plan_start + agent.spi * agent.horizon) == 0)
+
+
+def test_tradeoff_outputs_from_rows(tmp_path):
+    """experiments.tradeoff writes table, CSV and plot (incl. not-reached points and notes)."""
+    pytest.importorskip("matplotlib")
+    from experiments import tradeoff
+
+    rows = []
+    for env_id in ENV_IDS:
+        for agent, setting, t_hit in (("scripted", "eps=0.1", 116.0), ("mpc", "H=25x4", math.inf)):
+            rows.append(
+                {
+                    "env_id": env_id,
+                    "agent": agent,
+                    "setting": setting,
+                    "reached": math.isfinite(t_hit),
+                    "time_to_target": t_hit,
+                    "effort_to_target": 2.5 if math.isfinite(t_hit) else math.nan,
+                    "control_effort": 3.0,
+                    "duration": 200.0,
+                    "note": "",
+                }
+            )
+        rows.append({"env_id": env_id, "agent": "ppo", "setting": "-", "note": "skipped: none"})
+    tradeoff.write_csv(rows, tmp_path / "t.csv")
+    tradeoff.write_markdown(rows, tmp_path / "t.md", "# header")
+    tradeoff.plot(rows, tmp_path / "t.png", "title")
+    text = (tmp_path / "t.md").read_text()
+    assert "| scripted | eps=0.1 | 116 |" in text and "| inf |" in text and "skipped: none" in text
+    assert (tmp_path / "t.png").stat().st_size > 1000
+    assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + len(rows)

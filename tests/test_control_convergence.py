@@ -8,6 +8,8 @@ velocity error ``|xi(4 pi) - sigma* xi_re|`` and transverse pose error
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -157,3 +159,35 @@ def test_errors_do_not_accumulate(name, rho, sigma0, xi0):
         # (the single-primitive reference at sigma = 0 has the same), from then on 1.27e-4.
         assert velocity[1:].max() < 2.5e-4
         assert velocity[0] < 1.5e-3
+
+
+def test_proposition11_reference_configuration_and_speed():
+    """Proposition 11: sigma_{N+1} = sigma + eps^2 N rho and
+    g0* = g0 exp((sigma T + rho eps^2 N T / 2) xi_re + eps^2 sum_k P_xi(nu_error_k)), T = 4 pi N."""
+    system = SYSTEMS["satellite_1_2_2.5"]
+    G = system.group
+    eps, rho, sigma, N = 0.1, 1.5, 0.25, 3
+    g0 = G.exp(np.array([0.1, 0.4, -0.3]))
+    xi_error, nu_error = PERTURBATIONS["a"]
+    result = speed_control(
+        system,
+        eps,
+        rho,
+        N,
+        sigma,
+        G.mul_exp(g0, eps**2 * nu_error),
+        sigma * system.xi_re + eps**2 * xi_error,
+        g0=g0,
+        samples_per_period=0,
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    T = 4 * math.pi * N
+    along = sum(system.P_xi(p.nu_error) for p in result.primitives)
+    expected = G.mul_exp(g0, (sigma * T + 0.5 * rho * eps**2 * N * T) * system.xi_re + eps**2 * along)
+    np.testing.assert_allclose(result.g_ref[-1], expected, atol=1e-12)
+    np.testing.assert_allclose(result.sigma[-1], sigma + eps**2 * N * rho, rtol=1e-14)
+    # and the errors the proposition promises: xi_error* = O(eps), P_B(nu_error*) = O(eps)
+    last = result.primitives[-1]
+    assert np.linalg.norm(last.xi_error_next) < 1.0 * eps
+    assert np.linalg.norm(system.P_B(last.nu_error_next)) < 1.0 * eps

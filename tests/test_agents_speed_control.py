@@ -158,3 +158,23 @@ def test_bad_use():
         agent.act(obs, info)
     with pytest.raises(RuntimeError, match="once per environment step"):
         agent.act(obs, info)
+
+
+def test_finer_steps_approach_the_continuous_reference():
+    """Notes sec. 5: satellite, sigma = 0.3, rho = 1, midpoint sampling: about 3.6e-4 at 64 steps per
+    2 pi and 2.3e-4 (the continuous-time value) at 128."""
+    from releq_gym.envs import episode_steps
+
+    errors = {}
+    for steps in (64, 128):
+        env = gym.make(
+            "ReleqSatellite-v0",
+            steps_per_period=steps,
+            max_episode_steps=episode_steps(64 * math.pi, steps),
+        )
+        agent = SpeedControlAgent(env, epsilon=0.1, rho=1.0)
+        run(env, agent, options={"initial_speed": 0.3, "target_speed": 0.3}, steps=2 * steps + 1)
+        p = agent.primitives[0]
+        errors[steps] = np.linalg.norm(p.xi_end - p.sigma_next * env.unwrapped.system.xi_re)
+    assert errors[64] == pytest.approx(3.4e-4, rel=0.1)
+    assert errors[128] == pytest.approx(2.3e-4, rel=0.1)

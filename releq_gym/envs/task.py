@@ -45,7 +45,7 @@ import numba as nb
 import numpy as np
 
 from ..mechanics import MechanicalSystem
-from ..mechanics.kernels import is_diagonal, kernel_arrays, step_body
+from ..mechanics.kernels import kernel_arrays, step_body
 
 # ---------------------------------------------------------------------------- layouts
 COL_G = 0  # 9 entries, row-major
@@ -176,28 +176,25 @@ def task_step(code, I, Iinv, P, state, action, obs, active):
 
     Returns -1, or the index of the first active row with a non-finite action (then nothing has
     been changed). Actions are clipped to ``[-1, 1]``; the force ``u = max_force * action`` is held
-    over the step (``substeps`` internal RKMK4 steps). The loop is compiled once per group and
-    inertia shape (literal ``code``, ``diagonal``), so no such test is left inside it.
+    over the step (``substeps`` internal RKMK4 steps). The integrator's body and the evaluation are
+    inlined into the loop (no per-environment calls; a call would cost about 100 ns).
     """
     n = state.shape[0]
     for i in range(n):
         if active[i]:
             if not (math.isfinite(action[i, 0]) and math.isfinite(action[i, 1])):
                 return i
-    if is_diagonal(I, Iinv):  # both systems of the paper (principal axes)
-        if code == 0:
-            _step_rows(0, True, I, Iinv, P, state, action, obs, active)
-        else:
-            _step_rows(1, True, I, Iinv, P, state, action, obs, active)
-    elif code == 0:
-        _step_rows(0, False, I, Iinv, P, state, action, obs, active)
+    # one loop per group with a literal code: the group tests fold away (about 15% faster than a
+    # runtime code, at the price of compiling the loop twice, once, into numba's on-disk cache)
+    if code == 0:
+        _step_rows(0, I, Iinv, P, state, action, obs, active)
     else:
-        _step_rows(1, False, I, Iinv, P, state, action, obs, active)
+        _step_rows(1, I, Iinv, P, state, action, obs, active)
     return -1
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_rows(code, diagonal, I, Iinv, P, state, action, obs, active):
+def _step_rows(code, I, Iinv, P, state, action, obs, active):
     G = np.empty((3, 3))
     X = np.empty(3)
     F = np.empty(3)
@@ -216,7 +213,7 @@ def _step_rows(code, diagonal, I, Iinv, P, state, action, obs, active):
             for c in range(3):
                 G[r, c] = row[3 * r + c]
             X[r] = row[COL_XI + r]
-        step_body(code, diagonal, I, Iinv, G, X, F, h, substeps)
+        step_body(code, I, Iinv, G, X, F, h, substeps)
         for r in range(3):
             for c in range(3):
                 row[3 * r + c] = G[r, c]
@@ -229,14 +226,6 @@ def _step_rows(code, diagonal, I, Iinv, P, state, action, obs, active):
 @nb.njit(**_JIT)
 def task_reset(code, P, state, obs, mask):
     """Evaluate freshly written rows (``g, xi, g_ref, target``; step 0): observation and info."""
-    if code == 0:
-        _reset_rows(0, P, state, obs, mask)
-    else:
-        _reset_rows(1, P, state, obs, mask)
-
-
-@nb.njit(**_JIT, inline="always")
-def _reset_rows(code, P, state, obs, mask):
     for i in range(state.shape[0]):
         if mask[i]:
             row = state[i]

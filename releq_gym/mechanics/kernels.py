@@ -196,25 +196,14 @@ def _Ad_inv_T_t(code, E, f0, f1, f2):
 
 
 @nb.njit(**_JIT, inline="always")
-def _mat3(diagonal, M, a0, a1, a2):
-    """``M @ (a0, a1, a2)``; with a literal ``diagonal=True`` only the diagonal is read (the
-    result is the same for a diagonal ``M``: the skipped terms are exact zeros)."""
-    if diagonal:
-        return M[0, 0] * a0, M[1, 1] * a1, M[2, 2] * a2
-    return (
-        M[0, 0] * a0 + M[0, 1] * a1 + M[0, 2] * a2,
-        M[1, 0] * a0 + M[1, 1] * a1 + M[1, 2] * a2,
-        M[2, 0] * a0 + M[2, 1] * a1 + M[2, 2] * a2,
-    )
-
-
-@nb.njit(**_JIT, inline="always")
-def _stage(code, diagonal, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
+def _stage(code, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
     """One RKMK stage: ``xi = I^-1 Ad*_{exp theta} lam``; returns
     ``(dexp^{-1}_{-theta} xi, Ad*_{exp -theta} F u)``."""
     E = _exp_t(code, t0, t1, t2)
     m0, m1, m2 = _Ad_T_t(code, E, l0, l1, l2)
-    x0, x1, x2 = _mat3(diagonal, Iinv, m0, m1, m2)
+    x0 = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
+    x1 = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
+    x2 = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
     c0, c1, c2 = _bracket_t(code, t0, t1, t2, x0, x1, x2)  # [theta, xi]
     d0, d1, d2 = _bracket_t(code, t0, t1, t2, c0, c1, c2)  # [theta, [theta, xi]]
     k0 = x0 + 0.5 * c0 + d0 * _TWELFTH
@@ -225,55 +214,37 @@ def _stage(code, diagonal, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
 
 
 @nb.njit(**_JIT)
-def is_diagonal(I, Iinv):
-    """Whether ``I`` and ``I^{-1}`` have exactly zero off-diagonal entries (principal axes)."""
-    for r in range(3):
-        for c in range(3):
-            if r != c and (I[r, c] != 0.0 or Iinv[r, c] != 0.0):
-                return False
-    return True
-
-
-@nb.njit(**_JIT)
 def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
     """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size h.
 
-    ``code`` selects the group; the body is inlined with a literal code per group so that every
-    group test inside it folds away at compile time (callers in other kernels can do the same
-    with :func:`step_body`).
+    ``code`` selects the group (:data:`GROUP_CODES`); the body is :func:`step_body`.
     """
-    if is_diagonal(I, Iinv):
-        if code == 0:
-            step_body(0, True, I, Iinv, g, xi, Fu, h, substeps)
-        else:
-            step_body(1, True, I, Iinv, g, xi, Fu, h, substeps)
-    elif code == 0:
-        step_body(0, False, I, Iinv, g, xi, Fu, h, substeps)
-    else:
-        step_body(1, False, I, Iinv, g, xi, Fu, h, substeps)
+    step_body(code, I, Iinv, g, xi, Fu, h, substeps)
 
 
 @nb.njit(**_JIT, inline="always")
-def step_body(code, diagonal, I, Iinv, g, xi, Fu, h, substeps):
-    """:func:`step_one`'s body; inline it with a literal ``code`` (and ``diagonal``: ``I`` and
-    ``I^{-1}`` are diagonal, see :func:`is_diagonal`) for a specialised kernel."""
+def step_body(code, I, Iinv, g, xi, Fu, h, substeps):
+    """The body of :func:`step_one`, inlined by kernels that loop over a batch
+    (:func:`rkmk4_batch`, the environments' task kernel) so that no per-environment call remains."""
     f0, f1, f2 = Fu[0], Fu[1], Fu[2]
     for _ in range(substeps):
         v0, v1, v2 = xi[0], xi[1], xi[2]
-        L0, L1, L2 = _mat3(diagonal, I, v0, v1, v2)
+        L0 = I[0, 0] * v0 + I[0, 1] * v1 + I[0, 2] * v2
+        L1 = I[1, 0] * v0 + I[1, 1] * v1 + I[1, 2] * v2
+        L2 = I[2, 0] * v0 + I[2, 1] * v1 + I[2, 2] * v2
         # stage 1: theta = 0, so xi = xi0 and Ad* is the identity
         a0, a1, a2, A0, A1, A2 = v0, v1, v2, f0, f1, f2
         hh = 0.5 * h
         b0, b1, b2, B0, B1, B2 = _stage(
-            code, diagonal, Iinv, hh * a0, hh * a1, hh * a2,
+            code, Iinv, hh * a0, hh * a1, hh * a2,
             L0 + hh * A0, L1 + hh * A1, L2 + hh * A2, f0, f1, f2,
         )  # fmt: skip
         c0, c1, c2, C0, C1, C2 = _stage(
-            code, diagonal, Iinv, hh * b0, hh * b1, hh * b2,
+            code, Iinv, hh * b0, hh * b1, hh * b2,
             L0 + hh * B0, L1 + hh * B1, L2 + hh * B2, f0, f1, f2,
         )  # fmt: skip
         d0, d1, d2, D0, D1, D2 = _stage(
-            code, diagonal, Iinv, h * c0, h * c1, h * c2,
+            code, Iinv, h * c0, h * c1, h * c2,
             L0 + h * C0, L1 + h * C1, L2 + h * C2, f0, f1, f2,
         )  # fmt: skip
         w = h / 6.0
@@ -285,7 +256,9 @@ def step_body(code, diagonal, I, Iinv, g, xi, Fu, h, substeps):
         l2 = L2 + w * (A2 + 2.0 * B2 + 2.0 * C2 + D2)
         E = _exp_t(code, t0, t1, t2)
         m0, m1, m2 = _Ad_T_t(code, E, l0, l1, l2)
-        xi[0], xi[1], xi[2] = _mat3(diagonal, Iinv, m0, m1, m2)
+        xi[0] = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
+        xi[1] = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
+        xi[2] = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
         if code == 1:  # SE(2): rotation by angle addition, see SE2.mul_exp
             angle = math.atan2(g[1, 0], g[0, 0]) + t0
         else:
@@ -307,19 +280,9 @@ def step_body(code, diagonal, I, Iinv, g, xi, Fu, h, substeps):
 def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
     """In place: advance every ``(g[i], xi[i])`` by ``dt`` under the force ``Fu[i]`` (held)."""
     h = dt / substeps
-    if is_diagonal(I, Iinv):
-        if code == 0:
-            for i in range(g.shape[0]):
-                step_body(0, True, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
-        else:
-            for i in range(g.shape[0]):
-                step_body(1, True, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
-    elif code == 0:
-        for i in range(g.shape[0]):
-            step_body(0, False, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
-    else:
-        for i in range(g.shape[0]):
-            step_body(1, False, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
+    # step_body is inlined (a call per environment would cost about 100 ns)
+    for i in range(g.shape[0]):
+        step_body(code, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
 
 
 def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray]:

@@ -115,3 +115,22 @@ def test_relative_equilibrium_is_a_fixed_point_of_the_task():
             obs, r, *_, info = env.step(np.zeros(2, np.float32))
         assert abs(r) < 1e-20 and info["cost_pose"] < 1e-20
         assert abs(info["speed"] - 0.3) < 1e-14
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_env_step_is_the_reference_integrator(env_id):
+    """One env step = rkmk4_step(system, g, xi, max_force * clip(action), dt, substeps)."""
+    from releq_gym.mechanics import rkmk4_step
+
+    env = gym.make(env_id, perturbation=0.2).unwrapped
+    _, info = env.reset(seed=4)
+    g, xi = info["g"], info["xi"]
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        a = rng.uniform(-1.3, 1.3, size=2).astype(np.float32)
+        _, _, _, _, info = env.step(a)
+        u = env.max_force * np.clip(a.astype(float), -1.0, 1.0)
+        g, xi = rkmk4_step(env.system, g, xi, u, env.dt, env.substeps)
+        np.testing.assert_allclose(info["g"], g, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(info["xi"], xi, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(info["force"], u, rtol=0, atol=0)

@@ -169,6 +169,18 @@ def machine_info() -> dict[str, Any]:
         "numpy": np.__version__,
         "gymnasium": gymnasium.__version__,
     }
+    try:  # the code measured: commit, and whether the working tree had changes
+        root = Path(__file__).resolve().parent.parent
+        info["git"] = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        info["git"] = None
     for module in ("numba", "stable_baselines3", "torch", "releq_gym"):
         try:
             info[module] = __import__(module).__version__
@@ -612,7 +624,7 @@ def to_markdown(results: dict[str, Any]) -> str:
         f"(load {machine['load_average_1min']} at start), {machine['platform']}; "
         f"Python {machine['python']}, NumPy {machine['numpy']}, numba {machine['numba']}, "
         f"Gymnasium {machine['gymnasium']}, SB3 {machine['stable_baselines3']}, "
-        f"torch {machine['torch']}.",
+        f"torch {machine['torch']}; code at `{machine.get('git')}`.",
         "",
     ]
     for title, header, rows in tables(results):

@@ -12,10 +12,9 @@ from gymnasium.envs.registration import registry as _registry
 #: Default episode: 64 pi time units at dt = 2 pi / 64 -> 2048 steps (see envs.episode_steps).
 MAX_EPISODE_STEPS = 2048
 #: Reward thresholds: the scripted speed_control agent's mean return at the defaults (eps = 0.1,
-#: rho_max = 2, midpoint sampling), rounded. Provisional, from the env engineer's 24-episode check
-#: (seeds 100-123: planar mean -5.65, satellite mean -19.72); the control work's measurement in
-#: docs/CONTRACT.md ("Measured by control") supersedes it.
-REWARD_THRESHOLDS = {"ReleqPlanarBody-v0": -6.0, "ReleqSatellite-v0": -20.0}
+#: rho <= 2 per primitive, midpoint sampling) over 50 episodes, rounded down: planar mean -4.67,
+#: satellite mean -16.68 (docs/CONTRACT.md, "Measured by control").
+REWARD_THRESHOLDS = {"ReleqPlanarBody-v0": -5.0, "ReleqSatellite-v0": -17.0}
 
 for _id, _module, _single, _vector in (
     ("ReleqPlanarBody-v0", "planar_body", "PlanarBodyEnv", "PlanarBodyVectorEnv"),

@@ -70,6 +70,8 @@ def split_vector_info(
     ``keys`` restricts the top-level keys that are kept (``None`` keeps all).
     """
     wanted = None if keys is None else set(keys)
+    if wanted is not None and not wanted:
+        return [{} for _ in range(num_envs)]
     names: list[str] = []
     columns: list[Sequence[Any]] = []
     presence: list[list[bool] | None] = []
@@ -243,7 +245,7 @@ class VecEnvAdapter(VecEnv):
         terminated = np.asarray(terminated, dtype=np.bool_)
         truncated = np.asarray(truncated, dtype=np.bool_)
         dones = terminated | truncated
-        finished = np.flatnonzero(dones).tolist()
+        finished = np.flatnonzero(dones).tolist() if np.count_nonzero(dones) else []
 
         terminal_observations: list[np.ndarray] = []
         if not finished:

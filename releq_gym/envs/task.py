@@ -82,6 +82,9 @@ P_FORCES = 17  # 6: F[r, j] at 17 + 2 r + j  (body forces f_j, dual basis)
 PARAM_WIDTH = 23
 
 _JIT = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
+# The step kernel may reorder and contract floating-point arithmetic (not nnan/ninf: the NaN and
+# non-finite tests must stay). Single and batched environments run this same machine code.
+_FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 # ---------------------------------------------------------------------------- kernels
@@ -170,7 +173,7 @@ def _evaluate(code, P, row, obs, a0, a1):
     row[COL_TRUNCATED] = 1.0 if row[COL_STEP] >= P[P_MAX_STEPS] else 0.0
 
 
-@nb.njit(**_JIT)
+@nb.njit(cache=True, fastmath=_FAST, nogil=True, error_model="numpy")
 def task_step(code, I, Iinv, P, state, action, obs, active):
     """Advance every active row by one control step of ``action[i]`` (shape ``(N, 2)``).
 

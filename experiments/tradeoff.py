@@ -14,9 +14,10 @@ episode per setting is the whole story), evaluation seed ``10_000``:
 * the MPC at several horizons (and, in the full run, two larger force weights to show its own
   effort/time trade-off); its episodes last ``--mpc-duration`` time units;
 * PPO at every trained checkpoint found by ``--ppo`` globs (default: ``runs/ppo/<env>/seed_*``
-  and ``experiments/results/*/runs/ppo/<env>/seed_*``, each ``model.zip``, ``best_model.zip`` and
-  ``checkpoints/model_*.zip``), on the default episode length ``64 pi``; skipped with a note when
-  there are none.
+  and ``experiments/results/*/runs/ppo/<env>/seed_*``): of each finished run (one with a
+  ``model.zip``) the final ``model.zip`` and the validation-best ``best_model.zip``; a glob may
+  also name ``.zip`` files directly. Runs still training are skipped. Episodes have the default
+  length ``64 pi``; skipped with a note when there is no checkpoint.
 
 ``time_to_target``, ``control_effort`` (``int |u|^2 dt`` over the episode) and ``peak_force`` are
 the evaluation loop's metrics (speed tolerance :data:`agents.evaluation.SPEED_TOLERANCE`). Episodes
@@ -191,8 +192,9 @@ def _ppo_models(env_id: str, patterns: Sequence[str] | None) -> list[Path]:
             if run_path.is_file() and run_path.suffix == ".zip":
                 found.append(run_path)
                 continue
-            candidates = sorted(run_path.glob("checkpoints/model_*.zip"))
-            candidates += [run_path / "best_model.zip", run_path / "model.zip"]
+            if not (run_path / "model.zip").is_file():
+                continue  # training still running (its checkpoints/ are resume points, skipped)
+            candidates = [run_path / "best_model.zip", run_path / "model.zip"]
             found.extend(c for c in candidates if c.is_file())
     return list(dict.fromkeys(found))
 
@@ -213,11 +215,7 @@ def ppo_points(env_id: str, patterns, duration: float, initial: float, target: f
 
     rows = []
     for path in models:
-        label = (
-            f"{path.parent.name}/{path.name}"
-            if path.parent.name != "checkpoints"
-            else (f"{path.parent.parent.name}/{path.stem}")
-        )
+        label = f"{path.parent.name}/{path.stem}"
         try:
             m = _episode(
                 env_id,
@@ -349,7 +347,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--initial", type=float, default=0.2, help="initial speed on the RE")
     parser.add_argument("--target", type=float, default=0.4, help="target speed")
     parser.add_argument("--mpc-duration", type=float, default=None, help="MPC episode (time units)")
-    parser.add_argument("--ppo", nargs="*", default=None, help="globs of PPO run dirs or .zips")
+    parser.add_argument(
+        "--ppo", nargs="*", default=None, help="globs of PPO run dirs or .zips ({env} = id)"
+    )
     parser.add_argument("--envs", nargs="*", default=list(ENV_IDS), choices=ENV_IDS)
     parser.add_argument("--out", type=Path, default=RESULTS, help="output directory")
     args = parser.parse_args(argv)

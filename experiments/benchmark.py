@@ -640,7 +640,7 @@ def _markdown(
         cells = [
             row.agent,
             row.env_id,
-            f"{row.n_units} {row.unit}s",
+            f"{row.n_units} {row.unit}{'s' if row.n_units != 1 else ''}",
             str(row.n_episodes),
             f"{row.timesteps:.3g}" if row.timesteps else "-",
             f"{row.train_minutes:.1f}" if row.timesteps else "-",

@@ -4,7 +4,9 @@ For every trained agent and environment of a benchmark directory (``runs/<label>
 the periodic validation of :func:`agents.sb3_agents.train` (``evaluations.npz``: validation seeds
 ``5000 + k``) is averaged over episodes per seed, then shown as the mean over seeds with a 95%
 percentile-bootstrap interval of that mean (over seeds). The scripted agent's level (mean return
-and median final speed error of its test episodes in the same benchmark) is a horizontal line.
+and median final speed error of its test episodes in the same benchmark) is a dashed horizontal
+line, the zero-force agent's a dotted one. Validation and test episodes come from the same
+distribution of initial and target speeds but different seeds.
 
 Usage::
 
@@ -62,16 +64,22 @@ def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np
     return curves
 
 
-def scripted_levels(benchmark_dir: str | Path) -> dict[str, dict[str, float]]:
-    """Mean return and median final speed error of every scripted row, per env id.
+def scripted_levels(
+    benchmark_dir: str | Path, algo: str = "scripted"
+) -> dict[str, dict[str, float]]:
+    """Mean return and median final speed error of an untrained agent's row, per env id.
+
+    Args:
+        benchmark_dir: Output directory of ``releq benchmark``.
+        algo: ``scripted`` (default), ``zero``, ...
 
     Returns:
-        ``{env: {"label": ..., "return": ..., "speed_error": ...}}`` (first scripted label).
+        ``{env: {"label": ..., "return": ..., "speed_error": ...}}`` (first matching label).
     """
     levels: dict[str, dict[str, float]] = {}
     for file in sorted(Path(benchmark_dir).glob("runs/*/*/evaluation.json")):
         record = json.loads(file.read_text(encoding="utf-8"))
-        if record.get("algo") != "scripted" or record["env_id"] in levels:
+        if record.get("algo") != algo or record["env_id"] in levels:
             continue
         episodes = record["episodes"]
         levels[record["env_id"]] = {
@@ -117,6 +125,7 @@ def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = Non
     if not curves:
         raise FileNotFoundError(f"no training runs with evaluations.npz under {benchmark_dir}/runs")
     levels = scripted_levels(benchmark_dir)
+    zero_levels = scripted_levels(benchmark_dir, "zero")
     envs = sorted({env for _label, env in curves})
     fig, axes = plt.subplots(2, len(envs), figsize=(5.5 * len(envs), 7), squeeze=False)
     for j, env in enumerate(envs):
@@ -130,11 +139,21 @@ def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = Non
                 mean, low, high = _band(values)
                 (line,) = ax.plot(steps, mean, label=f"{label} (mean of {n} seeds, 95% CI)")
                 ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.25)
-        if env in levels:
-            level = levels[env]
-            top.axhline(level["return"], color="k", ls="--", label=f"{level['label']} (test mean)")
+        for found, style in ((levels, "--"), (zero_levels, ":")):
+            if env not in found:
+                continue
+            level = found[env]
+            top.axhline(
+                level["return"],
+                color="k",
+                ls=style,
+                label=f"{level['label']} (test mean {level['return']:.3g})",
+            )
             bottom.axhline(
-                level["speed_error"], color="k", ls="--", label=f"{level['label']} (test median)"
+                level["speed_error"],
+                color="k",
+                ls=style,
+                label=f"{level['label']} (test median {level['speed_error']:.2g})",
             )
         top.set_title(env)
         top.set_ylabel("validation return (raw)")

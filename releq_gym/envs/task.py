@@ -402,30 +402,46 @@ class TaskConfig:
     ) -> None:
         """Write a fresh initial state into ``row`` (a state row), drawing from ``rng``.
 
-        Draws, in this order: the initial speed, the target speed (each ``rng.uniform(low, high)``),
+        Draws, in this order: the initial speed, the target speed (each ``low + (high - low) u``
+        with ``u = rng.random()``, as ``rng.uniform(low, high)``),
         then, if ``perturbation > 0``, six numbers ``z ~ U(-1, 1)``: ``xi += perturbation * z[:3]``
         and ``g = g_ref exp(perturbation * z[3:])``. ``options`` may override the two speeds
         (number or range) and set the exact initial ``"g"`` (then ``g_ref = g``) and ``"xi"``.
         """
-        options = {} if options is None else options
-        unknown = set(options) - {"initial_speed", "target_speed", "g", "xi"}
-        if unknown:
-            raise ValueError(
-                f"unknown reset options {sorted(unknown)}; "
-                "known: initial_speed, target_speed, g, xi"
+        # one draw of two uniforms (the same stream as two rng.uniform(low, high) calls), taken
+        # after the option names and speed ranges are validated
+        if not options:
+            u0, u1 = rng.random(2).tolist()
+            lo, hi = self.initial_speed
+            speed0 = lo + (hi - lo) * u0
+            lo, hi = self.target_speed
+            target = lo + (hi - lo) * u1
+            if self.perturbation == 0.0:  # fast path (autoresets of the vector env)
+                row[COL_G : COL_G_REF + 9] = _IDENTITY_STATE
+                row[COL_XI : COL_XI + 3] = speed0 * self.system.xi_re
+                row[COL_TARGET] = target
+                return
+            options = {}
+        else:
+            unknown = set(options) - {"initial_speed", "target_speed", "g", "xi"}
+            if unknown:
+                raise ValueError(
+                    f"unknown reset options {sorted(unknown)}; "
+                    "known: initial_speed, target_speed, g, xi"
+                )
+            lo0, hi0 = (
+                speed_range("initial_speed", options["initial_speed"], self.xi_limit)
+                if "initial_speed" in options
+                else self.initial_speed
             )
-        lo, hi = (
-            speed_range("initial_speed", options["initial_speed"], self.xi_limit)
-            if "initial_speed" in options
-            else self.initial_speed
-        )
-        speed0 = float(rng.uniform(lo, hi))
-        lo, hi = (
-            speed_range("target_speed", options["target_speed"], self.xi_limit)
-            if "target_speed" in options
-            else self.target_speed
-        )
-        target = float(rng.uniform(lo, hi))
+            lo1, hi1 = (
+                speed_range("target_speed", options["target_speed"], self.xi_limit)
+                if "target_speed" in options
+                else self.target_speed
+            )
+            u0, u1 = rng.random(2).tolist()
+            speed0 = lo0 + (hi0 - lo0) * u0
+            target = lo1 + (hi1 - lo1) * u1
         G = self.system.group
         if "g" in options:
             g_ref = np.array(options["g"], dtype=float)
@@ -457,6 +473,9 @@ class TaskConfig:
         row[COL_G_REF : COL_G_REF + 9] = g_ref.ravel()
         row[COL_TARGET] = target
 
+
+_IDENTITY_STATE = np.concatenate([np.eye(3).ravel(), np.zeros(3), np.eye(3).ravel()])
+_IDENTITY_STATE.setflags(write=False)
 
 INFO_KEYS = (
     "g", "xi", "g_ref", "t", "speed", "target_speed", "force", "transverse_velocity", "pose_error",

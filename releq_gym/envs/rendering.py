@@ -3,9 +3,9 @@
 
 ``"rgb_array"`` draws on an off-screen Agg canvas (no display, no pyplot) and returns an
 ``(H, W, 3)`` uint8 array. ``"human"`` opens a pyplot window when matplotlib's backend is
-interactive; on a headless machine (non-interactive backend such as Agg) it draws on the same
-off-screen canvas and shows nothing, silently, so that Gymnasium's ``check_env`` passes without
-warnings. Matplotlib is imported lazily (extra ``releq_gym[render]``).
+interactive (updated at every step, paced by ``metadata["render_fps"]``); on a headless machine
+(non-interactive backend such as Agg) it shows and draws nothing, silently, so that Gymnasium's
+``check_env`` passes without warnings. Matplotlib is imported lazily (extra ``releq_gym[render]``).
 """
 
 from __future__ import annotations
@@ -48,11 +48,12 @@ class _Renderer:
         self._fig: Any = None
         self._canvas: Any = None
         self._window = False
+        self._interactive = render_mode == "human" and _interactive_backend()
 
     # ---------------------------------------------------------------- figure management
     def _figure(self) -> Any:
         if self._fig is None:
-            if self.render_mode == "human" and _interactive_backend():
+            if self._interactive:
                 import matplotlib.pyplot as plt
 
                 self._fig = plt.figure(figsize=(SIZE_INCHES, SIZE_INCHES), dpi=DPI)
@@ -74,6 +75,8 @@ class _Renderer:
             del self.points[: len(self.points) - HISTORY]
 
     def render(self, g: np.ndarray, g_ref: np.ndarray, t: float) -> np.ndarray | None:
+        if self.render_mode == "human" and not self._interactive:
+            return None  # headless: nothing could be shown, so nothing is drawn
         fig = self._figure()
         fig.clear()
         self._draw(fig, g, g_ref, t)

@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
+import releq_gym  # noqa: F401  (registers the ids)
+
 IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
 # short episodes, a low divergence bound and strong forces: both truncations and terminations
 KW = {"duration": 25 * 2 * math.pi / 64, "xi_limit": 1.0, "max_force": 3.0, "perturbation": 0.05}
@@ -159,3 +161,19 @@ def test_vector_bad_input_and_pickle():
     clone = pickle.loads(pickle.dumps(vec))
     x = np.full((3, 2), 0.3, np.float32)
     np.testing.assert_array_equal(vec.step(x)[0], clone.step(x)[0])
+
+
+def test_vector_time_limit_from_make_vec():
+    """make_vec passes max_episode_steps to the constructor; truncation happens at that step."""
+    vec = gym.make_vec(
+        "ReleqSatellite-v0", num_envs=2, vectorization_mode="vector_entry_point",
+        max_episode_steps=5, max_force=1e-9,
+    )  # fmt: skip
+    assert vec.unwrapped.max_episode_steps == 5
+    vec.reset(seed=0)
+    zero = np.zeros((2, 2), np.float32)
+    flags = [vec.step(zero)[3].tolist() for _ in range(6)]
+    assert flags == [[False, False]] * 4 + [[True, True], [False, False]]  # then NEXT_STEP reset
+    default = gym.make_vec("ReleqSatellite-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    registered = gym.spec("ReleqSatellite-v0").max_episode_steps
+    assert default.unwrapped.max_episode_steps == 2048 == registered

@@ -758,8 +758,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         type=Path,
         default=None,
         metavar="PATH",
-        help="Markdown tables (default experiments/results/perf.md; --quick writes none unless "
-        "asked)",
+        help="Markdown tables (default: experiments/results/perf.md, written only by a full "
+        "default run; partial or --quick runs write none unless asked)",
     )
     parser.add_argument(
         "--ids", nargs="+", default=list(OUR_IDS), help="environment ids to measure"
@@ -785,9 +785,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     progress = not args.no_progress and sys.stderr.isatty()
     results = run(settings, args.ids, args.quick, args.sections, progress)
     print_tables(results)
-    markdown_path = (
-        args.markdown if args.markdown is not None else (None if args.quick else DEFAULT_MARKDOWN)
-    )
+    complete = not args.quick and set(args.sections) == set(SECTIONS) and args.repeats is None
+    markdown_path = args.markdown
+    if markdown_path is None and complete and list(args.ids) == list(OUR_IDS):
+        markdown_path = DEFAULT_MARKDOWN  # only a full default run replaces the committed table
     if markdown_path is not None:
         write_atomic(markdown_path, to_markdown(results) + "\n")
         print(f"Markdown: {markdown_path}")

@@ -12,9 +12,10 @@ from gymnasium.envs.registration import registry as _registry
 #: Default episode: 64 pi time units at dt = 2 pi / 64 -> 2048 steps (see envs.episode_steps).
 MAX_EPISODE_STEPS = 2048
 #: Reward thresholds: the scripted speed_control agent's mean return at the defaults (eps = 0.1,
-#: rho <= 2 per primitive, midpoint sampling) over 50 episodes, rounded down: planar mean -4.67,
-#: satellite mean -16.68 (docs/CONTRACT.md, "Measured by control").
-REWARD_THRESHOLDS = {"ReleqPlanarBody-v0": -5.0, "ReleqSatellite-v0": -17.0}
+#: rho_max = 2, midpoint sampling) over the 50 test episodes with reset seeds 10000-10049, rounded
+#: down (planar -18.86, satellite -20.19; the zero agent scores -146.2 on both). Measured with
+#: ``python -m experiments.agent_cost --range`` (returns section).
+REWARD_THRESHOLDS = {"ReleqPlanarBody-v0": -19.0, "ReleqSatellite-v0": -21.0}
 
 for _id, _module, _single, _vector in (
     ("ReleqPlanarBody-v0", "planar_body", "PlanarBodyEnv", "PlanarBodyVectorEnv"),

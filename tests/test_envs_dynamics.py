@@ -103,7 +103,8 @@ def test_returns_do_not_depend_on_steps_per_period(env_id):
             done = te or tr
         returns.append(total)
     assert math.isclose(returns[0], returns[1], rel_tol=1e-9)
-    assert math.isclose(returns[0], -8 * math.pi * 10 * 0.15**2, rel_tol=1e-9)
+    w_speed = env.unwrapped.reward_weights["speed"]
+    assert math.isclose(returns[0], -8 * math.pi * w_speed * 0.15**2, rel_tol=1e-9)
 
 
 def test_relative_equilibrium_is_a_fixed_point_of_the_task():

@@ -76,8 +76,12 @@ class SatelliteEnv(ReleqEnv):
     `r = -dt * (w_speed (speed - target)^2 + w_transverse |omega - speed e3|^2
     + w_pose |tilt|^2 + w_force |action|^2)`
 
-    with default weights `w_speed = 10, w_transverse = 10, w_pose = 1, w_force = 0.01`
-    (keyword `reward_weights`). The terms use the clipped (observed) quantities, so the reward is
+    with default weights `w_speed = 100, w_transverse = 1, w_pose = 1, w_force = 0.1`
+    (keyword `reward_weights`). The speed term dominates on purpose: the speed along the
+    unactuated `xi_re` can only be changed through transverse motion (the Lie bracket
+    `<b1 : b2>`), so a heavy transverse weight would punish every policy that does the task
+    (at weights 10/10/1/0.01 doing nothing out-scored the paper's controller on the satellite).
+    The terms use the clipped (observed) quantities, so the reward is
     bounded per step; scaling by `dt` keeps returns independent of `steps_per_period`. The four
     terms are in `info` (`cost_speed`, `cost_transverse`, `cost_pose`, `cost_force`).
 

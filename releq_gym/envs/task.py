@@ -239,7 +239,7 @@ def task_reset(code, P, state, obs, mask):
 
 
 # ---------------------------------------------------------------------------- configuration
-DEFAULT_REWARD_WEIGHTS = {"speed": 10.0, "transverse": 10.0, "pose": 1.0, "force": 0.01}
+DEFAULT_REWARD_WEIGHTS = {"speed": 100.0, "transverse": 1.0, "pose": 1.0, "force": 0.1}
 DEFAULT_STEPS_PER_PERIOD = 64
 DEFAULT_SUBSTEPS = 2
 ACCURATE_SUBSTEPS = 4

@@ -13,6 +13,8 @@
 # 3 episodes per trial, 17.5 min wall on a shared 2-core machine; 5 trials completed, 5 pruned.
 # Best trial (#1): mean validation return -34.1 after 50k steps (experiments/results/tune/).
 # The planar body uses the same values (not searched separately: budget).
+# NOTE: the search ran under the earlier reward weights (speed 10, transverse 10, pose 1,
+# force 0.01); the weights are now 100 / 1 / 1 / 0.1 (commit 0b1715e) and it was not rerun.
 ReleqPlanarBody-v0: &releq
   n_timesteps: !!float 3e5
   policy: MlpPolicy

@@ -385,6 +385,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from agents.evaluation import SPEED_TOLERANCE
 
     command = "python -m experiments.tradeoff" + (" --quick" if args.quick else "")
+    weights = gym.make(args.envs[0]).unwrapped.reward_weights
     header = (
         f"# Time to target vs control effort\n\n`{command}` (initial speed {args.initial}, target "
         f"{args.target}, speed tolerance {SPEED_TOLERANCE}), {started} UTC, {elapsed:.0f} s. One "
@@ -394,7 +395,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "units (a setting that never reaches the target shows time to target inf). MPC: "
         "`H=NxK` is N grid intervals of K control steps; `w_force xF` multiplies the reward's "
         "force weight in the MPC cost. Solve times are wall seconds per re-plan on a shared "
-        "2-core machine."
+        f"2-core machine. Reward weights (also the MPC's cost weights): {weights}."
     )
     write_csv(rows, args.out / "tradeoff.csv")
     write_markdown(rows, args.out / "tradeoff.md", header)

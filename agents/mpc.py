@@ -36,9 +36,12 @@ Cost (mapping to the environment's reward)
     The latter is needed because the speed moves only through Lie brackets, quadratically in the
     force: removing a speed error ``e`` costs ``O(e)`` (transverse velocity) but saves ``O(e^2)``,
     so the reward's weights alone make any finite-horizon MPC stop at an offset of order
-    ``w_transverse / (w_speed T)`` (about 0.015 on the satellite, above the evaluation's 1e-2
-    tolerance); with the default ``terminal_speed_weight`` the residual is about 7e-4 (planar) and
-    1.4e-3 (satellite). The action bound ``|action_i| <= 1`` is a hard box constraint.
+    ``w_transverse / (w_speed T)``. Measured on the satellite, 0.2 -> 0.5: under the first reward
+    weights (speed 10, transverse 10, pose 1, force 0.01) it stopped 0.015 short, above the
+    evaluation's 1e-2 tolerance (1.4e-3 with the default ``terminal_speed_weight``); under the
+    current weights (100, 1, 1, 0.1) the offset is 1e-4 without it and 5e-5 with it, so the term
+    is a guard for weight sets like the former. The action bound ``|action_i| <= 1`` is a hard box
+    constraint.
 
 Receding horizon
     Re-plans every ``replan_every`` environment steps from the measured ``info["xi"]``,

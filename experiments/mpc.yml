@@ -25,9 +25,9 @@ cost:
   # Extra terminal weight on (speed - target)^2, a soft terminal constraint "end at the target
   # speed". The speed is changed only through Lie brackets (quadratic in the force), so removing a
   # speed error e costs O(e) in transverse-velocity cost while it saves O(e^2): with the reward's
-  # weights alone any finite-horizon MPC stops at an offset of order w_transverse / (w_speed T).
-  # This weight pushes that offset (about 60 / weight on the satellite) below the evaluation's
-  # 1e-2 speed tolerance.
+  # weights alone a finite-horizon MPC stops at an offset of order w_transverse / (w_speed T).
+  # Satellite 0.2 -> 0.5: 0.015 under the first reward weights (10/10/1/0.01), above the 1e-2
+  # tolerance (1.4e-3 with this term); 1e-4 under the current ones (100/1/1/0.1), 5e-5 with it.
   terminal_speed_weight: 2.0e+4
 
 # Initial guess when the warm start is (nearly) zero and |speed - target| > speed_error_threshold:

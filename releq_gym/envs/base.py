@@ -15,6 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..mechanics import MechanicalSystem
+from .attributes import TaskAttributes
 from .task import (
     COL_REWARD,
     COL_TERMINATED,
@@ -35,7 +36,7 @@ from .task import (
 RENDER_FPS = 30
 
 
-class ReleqEnv(gym.Env[np.ndarray, np.ndarray]):
+class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
     """Base class of the releq_gym environments (see the subclasses for the full documentation)."""
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}
@@ -87,55 +88,7 @@ class ReleqEnv(gym.Env[np.ndarray, np.ndarray]):
         self._info: dict[str, Any] | None = None
         self._renderer: Any = None
 
-    # ------------------------------------------------------------------ read-only attributes
-    @property
-    def system(self) -> MechanicalSystem:
-        """The mechanical system (group, inertia, forces, ``xi_re``)."""
-        return self._config.system
-
-    @property
-    def dt(self) -> float:
-        """Control step ``2 pi / steps_per_period``."""
-        return self._config.dt
-
-    @property
-    def max_force(self) -> float:
-        """Force bound: the applied force is ``u = max_force * clip(action, -1, 1)``."""
-        return self._config.max_force
-
-    @property
-    def duration(self) -> float:
-        """Episode duration in time units."""
-        return self._config.duration
-
-    @property
-    def max_episode_steps(self) -> int:
-        """The environment's own time limit ``round(duration / dt)``: truncation at this step."""
-        return self._config.time_limit
-
-    @property
-    def steps_per_period(self) -> int:
-        return self._config.steps_per_period
-
-    @property
-    def substeps(self) -> int:
-        """Internal RKMK4 substeps per control step."""
-        return self._config.substeps
-
-    @property
-    def reward_weights(self) -> dict[str, float]:
-        return dict(self._config.reward_weights)
-
-    @property
-    def xi_limit(self) -> float:
-        """Divergence bound on each velocity component (termination beyond it)."""
-        return self._config.xi_limit
-
-    @property
-    def config(self) -> TaskConfig:
-        """The validated task settings (shared with the vector environment)."""
-        return self._config
-
+    # ------------------------------------------------------------------ scripted controllers
     def controller_state(self) -> dict[str, Any]:
         """The latest full state as an ``info`` dict (a fresh copy), for scripted controllers.
 

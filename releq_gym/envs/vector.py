@@ -32,6 +32,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..mechanics import MechanicalSystem
+from .attributes import TaskAttributes
 from .task import (
     COL_REWARD,
     COL_TERMINATED,
@@ -51,7 +52,7 @@ from .task import (
 )
 
 
-class ReleqVectorEnv(VectorEnv):
+class ReleqVectorEnv(TaskAttributes, VectorEnv):
     """Base class of the native vector environments (see the single environments for the task)."""
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -117,32 +118,7 @@ class ReleqVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._was_reset = False
 
-    # ------------------------------------------------------------------ read-only attributes
-    @property
-    def system(self) -> MechanicalSystem:
-        return self._config.system
-
-    @property
-    def dt(self) -> float:
-        return self._config.dt
-
-    @property
-    def max_force(self) -> float:
-        return self._config.max_force
-
-    @property
-    def duration(self) -> float:
-        return self._config.duration
-
-    @property
-    def max_episode_steps(self) -> int:
-        """The time limit in steps: ``min(round(duration / dt), max_episode_steps)``."""
-        return self._config.time_limit
-
-    @property
-    def config(self) -> TaskConfig:
-        return self._config
-
+    # ------------------------------------------------------------------ attributes
     @property
     def sub_np_random(self) -> list[np.random.Generator | None]:
         """The per-sub-environment generators (as ``SyncVectorEnv``'s ``envs[i].np_random``)."""

@@ -22,9 +22,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 import numba as nb
+import numpy as np
 
 from ..mechanics import MechanicalSystem
 from .system_data import system_data

@@ -33,6 +33,7 @@ accessor ``controller_state()`` (``docs/CONTRACT.md``), one agent per sub-enviro
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -62,6 +63,9 @@ class SpeedControlAgent:
         primitives: the :class:`~releq_gym.control.ChangeSpeedResult` of each finished primitive.
         sigma: the current reference speed ``sigma_k``; ``g0``: the reference configuration.
         peak_force: the largest ``|u_i|`` the agent has commanded this episode.
+        episode_stats: compute cost of this episode, read by the evaluation loop as ``agent_*``
+            metrics: ``n_primitives`` (started), ``build_seconds_mean`` / ``build_seconds_max``
+            (wall seconds to build one primitive's controls, both halves, incl. sampling them).
         saturated_steps: how many commanded actions had a component beyond ``[-1, 1]`` (clipped).
 
     Raises:
@@ -115,6 +119,17 @@ class SpeedControlAgent:
         self.target_speed = 0.0
         self.peak_force = 0.0
         self.saturated_steps = 0
+        self._build_seconds: list[float] = []
+
+    @property
+    def episode_stats(self) -> dict[str, float]:
+        """Primitives started this episode and the wall time to build each one's controls."""
+        times = self._build_seconds
+        return {
+            "n_primitives": float(len(times)),
+            "build_seconds_mean": float(np.mean(times)) if times else math.nan,
+            "build_seconds_max": float(np.max(times)) if times else math.nan,
+        }
 
     # ------------------------------------------------------------------ agent interface
     def reset(self, obs: np.ndarray, info: dict[str, Any]) -> None:
@@ -126,6 +141,7 @@ class SpeedControlAgent:
         self.primitives = []
         self.peak_force = 0.0
         self.saturated_steps = 0
+        self._build_seconds = []
         self._step = 0
         self._t0 = float(info["t"])
         self._start_primitive(g, xi)
@@ -160,15 +176,19 @@ class SpeedControlAgent:
         return float(np.clip(gap / self.epsilon**2, -self.rho_max, self.rho_max))
 
     def _start_primitive(self, g: np.ndarray, xi: np.ndarray) -> None:
+        start = time.perf_counter()
         rho = self.choose_rho()
         self._generator = change_speed_steps(
             self.system, self.epsilon, self.sigma, rho, self.g0, g, xi
         )
         self._load(next(self._generator))
+        self._build_seconds.append(time.perf_counter() - start)
 
     def _measure(self, g: np.ndarray, xi: np.ndarray) -> None:
         try:
+            start = time.perf_counter()
             self._load(self._generator.send((g, xi)))
+            self._build_seconds[-1] += time.perf_counter() - start  # the second half's controls
         except StopIteration as stop:
             result: ChangeSpeedResult = stop.value
             self.primitives.append(result)

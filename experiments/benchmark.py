@@ -102,6 +102,7 @@ TABLE_METRICS: dict[str, str] = {
     "saturation_fraction": "saturation",
     "wall_per_time_unit": "wall s / time unit",
     "agent_solve_seconds_mean": "s per re-plan (MPC)",
+    "agent_build_seconds_mean": "s per primitive build (scripted)",
 }
 
 
@@ -656,6 +657,8 @@ def _markdown(
         **METRIC_DOCS,
         "agent_solve_seconds_mean": "the MPC agent's mean wall seconds per re-plan "
         "(n/a: other agents)",
+        "agent_build_seconds_mean": "the scripted agent's mean wall seconds to build one "
+        "primitive's controls (both halves, sampled at the steps; n/a: other agents)",
     }
     for key in ("return", *TABLE_METRICS):
         lines.append(f"- `{key}`: {docs[key]}")

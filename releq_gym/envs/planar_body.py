@@ -18,16 +18,29 @@ from .task import (
 from .vector import ReleqVectorEnv
 
 DEFAULT_MAX_FORCE = 0.5
-DEFAULT_OFFSET_LIMIT = 5.0
+DEFAULT_OFFSET_LIMIT = None
 
 
-def _offset_limit(value: Any) -> float:
+def _offset_limit(value: Any, xi_limit: Any, duration: Any, perturbation: Any) -> float:
+    """The lateral-offset bound of the observation box.
+
+    ``None`` (default): a bound the offset cannot reach before the velocity bound terminates the
+    episode: ``|d/dt offset| <= |(v1, v2)| <= sqrt(2) xi_limit`` and the initial offset is at most
+    ``sqrt(2) perturbation``, so ``sqrt(2) (xi_limit duration + perturbation) + 1`` is never
+    exceeded (the observation is then never clipped in this component).
+    """
+    if value is None:
+        try:
+            bound = math.sqrt(2.0) * (float(xi_limit) * float(duration) + float(perturbation)) + 1.0
+        except (TypeError, ValueError):
+            bound = math.nan  # the task config names the bad argument
+        return bound if math.isfinite(bound) and bound > 0.0 else 1.0
     try:
         x = float(value)
     except (TypeError, ValueError):
         x = math.nan
     if not (math.isfinite(x) and x > 0.0):
-        raise ValueError(f"offset_limit must be a positive finite number, got {value!r}")
+        raise ValueError(f"offset_limit must be a positive finite number or None, got {value!r}")
     return x
 
 
@@ -74,7 +87,7 @@ class PlanarBodyEnv(ReleqEnv):
     | 4 | `cos(t / 2)`, phase clock (period `4 pi`, one `change_speed` primitive) | -1 | 1 |
     | 5 | `sin(t / 2)` | -1 | 1 |
     | 6 | heading error in `(-pi, pi]` | -pi | pi |
-    | 7 | lateral offset from the reference line (`D = offset_limit`) | -D | D |
+    | 7 | lateral offset from the reference line (`D = offset_limit`, 1423 by default: never reached, see Arguments) | -D | D |
 
     The pose error is the class of `g_ref^{-1} g` modulo `exp(s xi_re)` on the reference's side,
     `g = g_ref exp(s e3) g_e`: the heading error is the angle of `g_ref^{-1} g` and the lateral
@@ -136,7 +149,11 @@ class PlanarBodyEnv(ReleqEnv):
       over 1e4 steps from `|xi| <= 1`; the default keeps them below 1e-4 at twice the speed).
     * `duration=64 pi`, `max_force=0.5`, `initial_speed=(0.2, 0.4)`, `target_speed=(0.2, 0.4)`,
       `perturbation=0.0`, `reward_weights=None` (a mapping or 4 numbers), `xi_limit=5.0`,
-      `offset_limit=5.0`, `render_mode=None` (`"human"` or `"rgb_array"`).
+      `offset_limit=None`, `render_mode=None` (`"human"` or `"rgb_array"`). `offset_limit=None`
+      sets the lateral-offset bound to `sqrt(2) (xi_limit duration + perturbation) + 1` (1423 at
+      the defaults), which the offset cannot reach before `|xi_i| > xi_limit` terminates the
+      episode (`|d/dt offset| <= sqrt(2) xi_limit`), so that component is never clipped; a
+      number sets a smaller box, in which the offset is clipped.
 
     The unwrapped environment exposes read-only `system`, `dt`, `max_force`, `duration`,
     `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`.
@@ -162,7 +179,7 @@ class PlanarBodyEnv(ReleqEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
-        offset_limit: float = DEFAULT_OFFSET_LIMIT,
+        offset_limit: float | None = DEFAULT_OFFSET_LIMIT,
     ) -> None:
         self._arm = arm
         super().__init__(
@@ -177,7 +194,7 @@ class PlanarBodyEnv(ReleqEnv):
             perturbation=perturbation,
             reward_weights=reward_weights,
             xi_limit=xi_limit,
-            pose_limit=(math.pi, _offset_limit(offset_limit)),
+            pose_limit=(math.pi, _offset_limit(offset_limit, xi_limit, duration, perturbation)),
         )
 
     def _make_renderer(self) -> PlanarRenderer:
@@ -207,7 +224,7 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
-        offset_limit: float = DEFAULT_OFFSET_LIMIT,
+        offset_limit: float | None = DEFAULT_OFFSET_LIMIT,
     ) -> None:
         super().__init__(
             planar_body(mass, inertia, arm),
@@ -223,5 +240,5 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
             perturbation=perturbation,
             reward_weights=reward_weights,
             xi_limit=xi_limit,
-            pose_limit=(math.pi, _offset_limit(offset_limit)),
+            pose_limit=(math.pi, _offset_limit(offset_limit, xi_limit, duration, perturbation)),
         )

@@ -149,7 +149,9 @@ def test_resume_after_interruption(tmp_path: Path) -> None:
         time.sleep(0.05)
     assert process.poll() is None, process.communicate()
     assert checkpoint.is_file(), "no checkpoint within the deadline"
-    process.send_signal(signal.SIGINT)
+    # SIGTERM takes the same path as Ctrl-C (releq_gym.cli); SIGINT itself is ignored by processes
+    # started from a background job of a non-interactive shell, as CI runners may do
+    process.send_signal(signal.SIGTERM)
     _stdout, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
     assert "--resume" in stderr

@@ -70,7 +70,7 @@ def test_example_13_closed_forms(J):
     A = np.array([[0, (J2 - J3) / J1, 0], [(J3 - J1) / J2, 0, 0], [0, 0, 0]])
     assert np.allclose(s.A_re, A)
     assert np.allclose(s.Q, [[0, (J2 - J3) / J2], [(J3 - J1) / J1, 0]])
-    assert np.allclose(s.M, [[0, -J2 / J1], [J1 / J2, 0]])
+    assert np.allclose(s.M, [[0, -J1 / J2], [J2 / J1, 0]])  # ad_e3 b1 = (J2/J1) b2
     assert np.allclose(sp(e3, sp(b1, b2)), 0)
     assert s.assumptions().holds(*[f"assumption_{i}" for i in range(1, 6)], "standing")
 

@@ -274,3 +274,18 @@ def test_bad_arguments():
         speed_control(P, 0.1, [1.0, 2.0], 3, 0.3, g, xi)
     with pytest.raises(ValueError, match="xi"):
         next(change_speed_steps(P, 0.1, 0.3, 1.0, g, g, np.zeros(2)))
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda s: speed_inversion(s, float("nan"), np.zeros(3)), "sigma must be finite"),
+        (lambda s: speed_inversion(s, 0.1, np.zeros(2)), "eta must be a finite array of shape"),
+        (lambda s: speed_inversion(s, 0.1, [0.0, np.inf, 0.0]), "eta must be a finite array"),
+        (lambda s: configuration_inversion(s, 0.1, [1.0, np.inf]), "mu must be a finite array"),
+        (lambda s: configuration_inversion(s, "x", [1.0, 0.0]), "sigma must be finite"),
+    ],
+)
+def test_bad_arguments_name_the_argument(call, match):
+    with pytest.raises(ValueError, match=match):
+        call(satellite())

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mechanics import MechanicalSystem
+from ._checks import finite_array, finite_scalar
 from .configuration_inversion import ConfigurationInversion, configuration_inversion
 from .frequencies import DEFAULT_SPAN_TOL
 from .signals import AnalyticSignal
@@ -114,15 +115,12 @@ def _check(
 ) -> None:
     system_data(system).require(system, ASSUMPTIONS)
     for name, value in (("eps", eps), ("sigma", sigma), ("rho", rho)):
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be finite, got {value}")
+        finite_scalar(name, value)
     if not 0.0 < eps < 1.0:
         raise ValueError(f"Proposition 10 needs 0 < eps << 1, got eps = {eps}")
     k = system.group.matrix_dim
     for name, value, shape in (("g0", g0, (k, k)), ("g", g, (k, k)), ("xi", xi, (system.n,))):
-        value = np.asarray(value, dtype=float)
-        if value.shape != shape or not np.all(np.isfinite(value)):
-            raise ValueError(f"{name} must be a finite array of shape {shape}, got {value!r}")
+        finite_array(name, value, shape)
 
 
 def change_speed_steps(

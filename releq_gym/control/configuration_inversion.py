@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mechanics import MechanicalSystem
+from ._checks import finite_array, finite_scalar
 from .signals import AnalyticSignal, TrigSeries
 from .system_data import system_data
 from .transform import F_Q_inverse
@@ -95,11 +96,7 @@ def configuration_inversion(
     """
     data = system_data(system)
     data.require(system, ASSUMPTIONS)
-    sigma = float(sigma)
-    if not math.isfinite(sigma):
-        raise ValueError(f"sigma must be finite, got {sigma}")
-    mu = np.array(mu, dtype=float)
-    if mu.shape != (system.m,) or not np.all(np.isfinite(mu)):
-        raise ValueError(f"mu must be a finite vector of shape ({system.m},), got {mu!r}")
+    sigma = finite_scalar("sigma", sigma)
+    mu = finite_array("mu", mu, (system.m,))
     mu.setflags(write=False)
     return ConfigurationInversion(sigma=sigma, mu=mu, B=data.B, system=system)

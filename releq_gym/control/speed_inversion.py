@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mechanics import MechanicalSystem
+from ._checks import finite_array, finite_scalar
 from .frequencies import DEFAULT_SPAN_TOL, ForcingFrequencies, forcing_frequencies, lambda_of_Z
 from .signals import AnalyticSignal, TrigSeries
 from .system_data import system_data
@@ -219,12 +220,8 @@ def speed_inversion(
     """
     data = system_data(system)
     data.require(system, ASSUMPTIONS)
-    sigma = float(sigma)
-    if not math.isfinite(sigma):
-        raise ValueError(f"sigma must be finite, got {sigma}")
-    eta = np.array(eta, dtype=float)
-    if eta.shape != (system.n,) or not np.all(np.isfinite(eta)):
-        raise ValueError(f"eta must be a finite vector of shape ({system.n},), got {eta!r}")
+    sigma = finite_scalar("sigma", sigma)
+    eta = finite_array("eta", eta, (system.n,))
     B, S, n, m = data.B, data.S, system.n, system.m
     two_pi = 2.0 * math.pi
 

@@ -68,8 +68,8 @@ versions:
   scipy: 1.17.1
   numba: 0.68.1
   optuna: 5.1.0
-git_commit: 0b1715e736564044f6f800f96a7e1a463c2cd4f9
-git_dirty: false
+git_commit: 0da064762b401c55b20cc25db6fb85a3ccfcf53f
+git_dirty: true
 command: releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard
   --jobs 2 --no-progress
-date: '2026-12-13T11:08:36+00:00'
+date: '2026-12-13T11:41:49+00:00'

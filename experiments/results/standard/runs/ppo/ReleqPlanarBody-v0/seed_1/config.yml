@@ -68,8 +68,8 @@ versions:
   scipy: 1.17.1
   numba: 0.68.1
   optuna: 5.1.0
-git_commit: 22eb5a867bf7e2fa1ac2cb962c4a1fcda9d2a3db
+git_commit: 0da064762b401c55b20cc25db6fb85a3ccfcf53f
 git_dirty: true
 command: releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard
   --jobs 2 --no-progress
-date: '2026-12-13T11:15:58+00:00'
+date: '2026-12-13T11:41:50+00:00'

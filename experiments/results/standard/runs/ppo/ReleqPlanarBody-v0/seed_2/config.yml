@@ -68,8 +68,8 @@ versions:
   scipy: 1.17.1
   numba: 0.68.1
   optuna: 5.1.0
-git_commit: 0dfc922e3251d4a03e22a4cba78bac15554a0970
+git_commit: 2461cff8be2d7ecc457e07b884d0aab15906bbab
 git_dirty: true
 command: releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard
   --jobs 2 --no-progress
-date: '2026-12-13T11:21:42+00:00'
+date: '2026-12-13T11:46:44+00:00'

@@ -68,8 +68,8 @@ versions:
   scipy: 1.17.1
   numba: 0.68.1
   optuna: 5.1.0
-git_commit: 22636132986e7dbead06716efa88c1554353af8a
-git_dirty: false
+git_commit: 2461cff8be2d7ecc457e07b884d0aab15906bbab
+git_dirty: true
 command: releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard
   --jobs 2 --no-progress
-date: '2026-12-13T11:26:10+00:00'
+date: '2026-12-13T11:46:45+00:00'

@@ -20,11 +20,6 @@ from .task import (
     COL_REWARD,
     COL_TERMINATED,
     COL_TRUNCATED,
-    DEFAULT_DURATION,
-    DEFAULT_SPEED_RANGE,
-    DEFAULT_STEPS_PER_PERIOD,
-    DEFAULT_SUBSTEPS,
-    DEFAULT_XI_LIMIT,
     OBS_DIM,
     STATE_WIDTH,
     TaskConfig,
@@ -46,35 +41,16 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         system: MechanicalSystem,
         *,
         render_mode: str | None = None,
-        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
-        substeps: int = DEFAULT_SUBSTEPS,
-        duration: float = DEFAULT_DURATION,
-        max_force: float = 1.0,
-        initial_speed: Any = DEFAULT_SPEED_RANGE,
-        target_speed: Any = DEFAULT_SPEED_RANGE,
-        perturbation: float = 0.0,
-        reward_weights: Any = None,
-        xi_limit: float = DEFAULT_XI_LIMIT,
-        pose_limit: tuple[float, float] = (np.pi, np.pi),
+        **task_kwargs: Any,
     ) -> None:
+        # the task keywords (steps_per_period, duration, max_force, ...) are TaskConfig's,
+        # validated and documented there and in the subclasses' signatures
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
                 f"got {render_mode!r}"
             )
-        self._config = TaskConfig(
-            system,
-            steps_per_period=steps_per_period,
-            substeps=substeps,
-            duration=duration,
-            max_force=max_force,
-            initial_speed=initial_speed,
-            target_speed=target_speed,
-            perturbation=perturbation,
-            reward_weights=reward_weights,
-            xi_limit=xi_limit,
-            pose_limit=pose_limit,
-        )
+        self._config = TaskConfig(system, **task_kwargs)
         self.render_mode = render_mode
         low, high = self._config.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)

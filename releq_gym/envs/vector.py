@@ -37,11 +37,6 @@ from .task import (
     COL_REWARD,
     COL_TERMINATED,
     COL_TRUNCATED,
-    DEFAULT_DURATION,
-    DEFAULT_SPEED_RANGE,
-    DEFAULT_STEPS_PER_PERIOD,
-    DEFAULT_SUBSTEPS,
-    DEFAULT_XI_LIMIT,
     INFO_KEYS,
     OBS_DIM,
     STATE_WIDTH,
@@ -64,17 +59,10 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
-        steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
-        substeps: int = DEFAULT_SUBSTEPS,
-        duration: float = DEFAULT_DURATION,
-        max_force: float = 1.0,
-        initial_speed: Any = DEFAULT_SPEED_RANGE,
-        target_speed: Any = DEFAULT_SPEED_RANGE,
-        perturbation: float = 0.0,
-        reward_weights: Any = None,
-        xi_limit: float = DEFAULT_XI_LIMIT,
-        pose_limit: tuple[float, float] = (np.pi, np.pi),
+        **task_kwargs: Any,
     ) -> None:
+        # the task keywords (steps_per_period, duration, max_force, ...) are TaskConfig's,
+        # validated and documented there and in the subclasses' signatures
         if (
             isinstance(num_envs, bool)
             or not isinstance(num_envs, (int, np.integer))
@@ -87,20 +75,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 "(gym.make(id, render_mode=...)) instead"
             )
         self.render_mode = None
-        self._config = TaskConfig(
-            system,
-            steps_per_period=steps_per_period,
-            substeps=substeps,
-            duration=duration,
-            max_force=max_force,
-            initial_speed=initial_speed,
-            target_speed=target_speed,
-            perturbation=perturbation,
-            reward_weights=reward_weights,
-            xi_limit=xi_limit,
-            pose_limit=pose_limit,
-            max_episode_steps=max_episode_steps,
-        )
+        self._config = TaskConfig(system, max_episode_steps=max_episode_steps, **task_kwargs)
         self.num_envs = int(num_envs)
         n = self.num_envs
         low, high = self._config.observation_bounds()

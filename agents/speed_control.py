@@ -25,6 +25,15 @@ start of each primitive ``k``, ``rho_k = clip((target - sigma_k) / eps^2, -rho_m
 stabilises the motion along the relative equilibrium). ``sigma_1`` is the measured speed at reset.
 At ``eps = 0.1`` and ``rho_max = 2`` the speed changes by at most ``0.02`` per primitive (``4 pi``).
 
+Range: with the defaults (``eps = 0.1``, ``rho_max = 2``) the agent reaches and holds the target
+(final ``|speed - target|`` and transverse velocity below 1e-3, observed pose error below 5e-3) for
+initial and target speeds in the environments' default range ``[0.2, 0.4]`` within the default
+``duration = 64 pi``: a change of at most 0.2 takes at most 10 primitives (126 time units).
+Measured over the grid ``{0.2, 0.225, ..., 0.4}^2`` by ``python -m experiments.agent_cost --range``
+(final speed error <= 5e-15, no saturation) and tested in ``tests/test_agents_speed_control.py``.
+Other ranges work as long as ``duration`` leaves room for ``|target - initial| / (eps^2 rho_max)``
+primitives of ``4 pi``.
+
 :class:`SpeedControlPolicy` is the adapter for SB3's ``evaluate_policy``: ``predict(obs, state,
 episode_start, deterministic)`` reads the same information through the environments' public
 accessor ``controller_state()`` (``docs/CONTRACT.md``), one agent per sub-environment.

@@ -197,6 +197,16 @@ def hyperparams_dir() -> Path:
     return Path(list(spec.submodule_search_locations)[0]) / "hyperparams"
 
 
+def read_yaml(file: Path, what: str) -> Any:
+    """Parse a YAML file; :class:`ConfigError` (one line) if it is missing or invalid."""
+    if not file.is_file():
+        raise ConfigError(f"{what} not found: {file}")
+    try:
+        return yaml.safe_load(file.read_text(encoding="utf-8"))
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{file}: invalid YAML ({str(error).splitlines()[0]})") from error
+
+
 def load_hyperparams(
     algo: str, env_id: str, path: str | os.PathLike[str] | None = None
 ) -> dict[str, Any]:
@@ -214,12 +224,7 @@ def load_hyperparams(
         ConfigError: If the file is missing or malformed or has no entry for ``env_id``.
     """
     file = Path(path) if path is not None else hyperparams_dir() / f"{algo}.yml"
-    if not file.is_file():
-        raise ConfigError(f"hyperparameter file not found: {file}")
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{file}: invalid YAML ({str(error).splitlines()[0]})") from error
+    data = read_yaml(file, "hyperparameter file")
     if not isinstance(data, dict):
         raise ConfigError(f"{file}: expected a mapping of env ids to hyperparameters")
     if env_id not in data:

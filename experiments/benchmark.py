@@ -59,7 +59,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from agents.evaluation import (
     AGENT_NAMES,
@@ -74,6 +73,7 @@ from agents.sb3_agents import (
     atomic_write_text,
     environment_info,
     make_eval_env,
+    read_yaml,
 )
 
 from .stats import Interval, iqm_ci, median_ci
@@ -229,12 +229,7 @@ def load_config(path: str | os.PathLike[str], check_envs: bool = True) -> Benchm
         ConfigError: For a missing file, invalid YAML, unknown keys, agents or env ids.
     """
     file = Path(path)
-    if not file.is_file():
-        raise ConfigError(f"config file not found: {file}")
-    try:
-        data = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{file}: invalid YAML ({str(error).splitlines()[0]})") from error
+    data = read_yaml(file, "config file")
     where = str(file)
     _require(isinstance(data, dict), where, "expected a mapping")
     unknown = set(data) - {"name", "description", "envs", "env_kwargs", "evaluation", "agents"}

@@ -13,8 +13,8 @@ from gymnasium.envs.registration import registry as _registry
 MAX_EPISODE_STEPS = 2048
 #: Reward thresholds: the scripted speed_control agent's mean return at the defaults (eps = 0.1,
 #: rho_max = 2, midpoint sampling) over the 50 test episodes with reset seeds 10000-10049, rounded
-#: down (planar -18.86, satellite -20.19; the zero agent scores -146.2 on both). Measured with
-#: ``python -m experiments.agent_cost --range`` (returns section).
+#: down (planar -18.85, satellite -20.19; the zero agent scores -146.2 on both). Measured with
+#: ``releq evaluate --agent scripted --env ID --episodes 50 --seed 0`` (and ``--agent zero``).
 REWARD_THRESHOLDS = {"ReleqPlanarBody-v0": -19.0, "ReleqSatellite-v0": -21.0}
 
 for _id, _module, _single, _vector in (

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["sample_ppo_params", "objective", "run_study", "write_report", "main"]
+__all__ = ["sample_ppo_params", "objective", "run_study", "write_report", "plot_history", "main"]
 
 
 def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
@@ -37,7 +37,11 @@ def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
 
     Narrowed for long, slow episodes: gamma from 0.99 up (horizons of 100 to 2000 steps), rollouts
     of at least 256 steps per env, and a small initial action noise (``log_std_init`` in
-    [-3, -0.5]) because a constant force bias is integrated over the whole episode.
+    [-3, -0.5]) because a constant force bias is integrated over the whole episode. As in the
+    zoo, generalized state-dependent exploration (``use_sde``, with ``sde_sample_freq``) and the
+    activation function are searched too: gSDE's noise is a function of the observation, which
+    holds the phase clock, so it can explore the phase-locked oscillations that change the speed
+    along the unactuated direction; white per-step noise averages out of the Lie bracket.
 
     Args:
         trial: An ``optuna.Trial``.
@@ -57,7 +61,16 @@ def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
     log_std_init = trial.suggest_float("log_std_init", -3.0, -0.5)
     net_arch = trial.suggest_categorical("net_arch", ["small", "medium"])
     norm_reward = trial.suggest_categorical("norm_reward", [True, False])
+    activation = trial.suggest_categorical("activation_fn", ["tanh", "relu"])
+    use_sde = trial.suggest_categorical("use_sde", [False, True])
+    sde: dict[str, Any] = {}
+    if use_sde:
+        sde = {
+            "use_sde": True,
+            "sde_sample_freq": trial.suggest_categorical("sde_sample_freq", [-1, 8, 32, 128]),
+        }
     layers = {"small": "[64, 64]", "medium": "[128, 128]"}[net_arch]
+    activation_fn = {"tanh": "nn.Tanh", "relu": "nn.ReLU"}[activation]
     if batch_size > n_steps * n_envs:
         batch_size = n_steps * n_envs
     return {
@@ -73,8 +86,10 @@ def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
         "n_epochs": n_epochs,
         "gae_lambda": gae_lambda,
         "max_grad_norm": 0.5,
+        **sde,
         "policy_kwargs": (
-            f"dict(log_std_init={log_std_init:.4f}, net_arch=dict(pi={layers}, vf={layers}))"
+            f"dict(log_std_init={log_std_init:.4f}, net_arch=dict(pi={layers}, vf={layers}), "
+            f"activation_fn={activation_fn})"
         ),
     }
 
@@ -87,13 +102,15 @@ def objective(
     eval_episodes: int,
     seed: int,
     work_dir: Path,
+    env_kwargs: dict[str, Any] | None = None,
+    n_envs: int = 8,
 ) -> float:
     """Train one trial and return its last mean validation return (pruned on the way)."""
     import optuna
 
     from agents.sb3_agents import train
 
-    hyperparams = sample_ppo_params(trial)
+    hyperparams = sample_ppo_params(trial, n_envs=n_envs)
     trial.set_user_attr("hyperparams", hyperparams)
     eval_freq = max(1, timesteps // n_evaluations)
     step = {"i": 0}
@@ -120,6 +137,7 @@ def objective(
             eval_freq=eval_freq,
             eval_episodes=eval_episodes,
             checkpoint_freq=0,
+            env_kwargs=env_kwargs,
             on_validation=report,
         )
     finally:
@@ -136,25 +154,33 @@ def run_study(
     eval_episodes: int = 3,
     seed: int = 0,
     timeout: float | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    n_envs: int = 8,
 ) -> Any:
-    """Run (or resume) the study ``ppo_<env_id>`` stored in ``out/study.db``."""
+    """Run (or resume) the study ``ppo_<env_id>`` stored in ``out/study_<env_id>.db``."""
     import optuna
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    work = out / "work"
+    work = out / f"work_{env_id}"  # per study: two studies may share ``out``
     work.mkdir(exist_ok=True)
     study = optuna.create_study(
         study_name=f"ppo_{env_id}",
-        storage=f"sqlite:///{out / 'study.db'}",
+        storage=f"sqlite:///{out / f'study_{env_id}.db'}",
         load_if_exists=True,
         direction="maximize",
-        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(5, trials)),
-        pruner=optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=1),
+        # the zoo's choices: random start-up trials, then TPE; median pruning after a third
+        # of the validations
+        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(8, trials)),
+        pruner=optuna.pruners.MedianPruner(
+            n_startup_trials=5, n_warmup_steps=max(1, n_evaluations // 3)
+        ),
     )
     start = time.perf_counter()
     study.optimize(
-        lambda trial: objective(trial, env_id, timesteps, n_evaluations, eval_episodes, seed, work),
+        lambda trial: objective(
+            trial, env_id, timesteps, n_evaluations, eval_episodes, seed, work, env_kwargs, n_envs
+        ),
         n_trials=trials,
         timeout=timeout,
         catch=(ValueError, RuntimeError),
@@ -171,7 +197,7 @@ def run_study(
 def write_report(
     study: Any, out: Path, env_id: str, timesteps: int, n_evaluations: int, eval_episodes: int
 ) -> None:
-    """Write ``trials_<env>.csv``, ``best_<env>.yml`` and append to ``README.md`` in ``out``."""
+    """Write ``trials_<env>.csv``, ``summary_<env>.json``, ``best_<env>.yml`` and ``history_<env>.png``."""
     import yaml
 
     from agents.sb3_agents import atomic_write_text, environment_info
@@ -217,6 +243,40 @@ def write_report(
             yaml.safe_dump({env_id: best.user_attrs["hyperparams"]}, sort_keys=False),
         )
     atomic_write_text(out / f"summary_{env_id}.json", json.dumps(summary, indent=2, default=str))
+    plot_history(study, out / f"history_{env_id}.png", env_id)
+
+
+def plot_history(study: Any, path: Path, env_id: str) -> None:
+    """Validation return of every trial against its number (pruned trials at their last report)."""
+    try:
+        import matplotlib
+    except ImportError:  # the plot is optional (extra "render")
+        return
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.6), constrained_layout=True)
+    best = -float("inf")
+    for t in study.trials:
+        if t.state.name == "COMPLETE":
+            ax.plot(t.number, t.value, "o", color="C0", ms=4)
+            best = max(best, t.value)
+            ax.plot(t.number, best, "_", color="C3", ms=10)
+        elif t.state.name == "PRUNED" and t.intermediate_values:
+            last = t.intermediate_values[max(t.intermediate_values)]
+            ax.plot(t.number, last, "x", color="0.5", ms=4)
+    ax.plot([], [], "o", color="C0", label="complete: last validation")
+    ax.plot([], [], "x", color="0.5", label="pruned: last report")
+    ax.plot([], [], "_", color="C3", label="best so far")
+    ax.set_yscale("symlog", linthresh=10.0)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("mean validation return (raw)")
+    ax.set_title(f"Optuna search, PPO on {env_id}")
+    ax.legend(fontsize="small")
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -230,7 +290,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout", type=float, default=None, help="seconds for the session")
     parser.add_argument("--out", default="experiments/results/tune")
+    parser.add_argument(
+        "--report-only", action="store_true", help="rewrite the report of the stored study and stop"
+    )
     args = parser.parse_args(argv)
+    if args.report_only:
+        import optuna
+
+        db = Path(args.out) / f"study_{args.env}.db"
+        if not db.is_file():
+            parser.error(f"no stored study {db}")
+        study = optuna.load_study(study_name=f"ppo_{args.env}", storage=f"sqlite:///{db}")
+        write_report(
+            study, Path(args.out), args.env, args.timesteps, args.evaluations, args.eval_episodes
+        )
+        return 0
     study = run_study(
         args.env,
         args.trials,

@@ -1,0 +1,61 @@
+"""The return near zero force (``experiments.landscape``): stationary point, symmetry, curvature."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from experiments.landscape import open_loop_return, scripted_actions, split_parts
+
+SEED = 10_000
+
+
+@pytest.fixture(scope="module")
+def directions() -> dict[str, dict[str, np.ndarray]]:
+    out = {}
+    for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0"):
+        env = gym.make(env_id)
+        scripted = scripted_actions(env, SEED)
+        rms = float(np.sqrt(np.mean(scripted.astype(np.float64) ** 2)))
+        noise = np.random.default_rng(0).standard_normal(scripted.shape)
+        out[env_id] = {"scripted": scripted, "random": (rms * noise).astype(np.float32)}
+    return out
+
+
+@pytest.mark.parametrize("direction", ["scripted", "random"])
+def test_satellite_return_is_even_in_the_force(directions, direction: str) -> None:  # noqa: ANN001
+    # (w1, w2, w3) -> (-w1, -w2, w3) with u -> -u maps solutions to solutions; every cost is even
+    env = gym.make("ReleqSatellite-v0")
+    v = directions["ReleqSatellite-v0"][direction]
+    j0 = open_loop_return(env, np.zeros_like(v), SEED)
+    for c in (0.05, 0.5, 1.0):
+        even, odd = split_parts(env, v, SEED, c)
+        assert abs(odd) <= 1e-10 * abs(j0)
+        assert even != 0.0
+
+
+@pytest.mark.parametrize("direction", ["scripted", "random"])
+def test_planar_zero_force_is_a_stationary_point(directions, direction: str) -> None:  # noqa: ANN001
+    # J(c v) - J(0) = c^2 Q + c^3 R + ...: halving c divides the even part by 4, the odd part by 8
+    env = gym.make("ReleqPlanarBody-v0")
+    v = directions["ReleqPlanarBody-v0"][direction]
+    (e1, o1), (e2, o2) = split_parts(env, v, SEED, 0.05), split_parts(env, v, SEED, 0.025)
+    assert 3.6 < e1 / e2 < 4.4
+    assert 6.0 < o1 / o2 < 10.0
+    assert abs(o2) < 0.1 * abs(e2)  # no first-order term
+
+
+def test_curvature_signs(directions) -> None:  # noqa: ANN001
+    c = 0.025
+    sat, planar = gym.make("ReleqSatellite-v0"), gym.make("ReleqPlanarBody-v0")
+    # satellite: a saddle (up along the scripted controls, down along noise)
+    assert split_parts(sat, directions["ReleqSatellite-v0"]["scripted"], SEED, c)[0] > 0.0
+    assert split_parts(sat, directions["ReleqSatellite-v0"]["random"], SEED, c)[0] < 0.0
+    # planar: down along both, yet the whole scripted sequence beats zero force
+    v = directions["ReleqPlanarBody-v0"]["scripted"]
+    assert split_parts(planar, v, SEED, c)[0] < 0.0
+    assert split_parts(planar, directions["ReleqPlanarBody-v0"]["random"], SEED, c)[0] < 0.0
+    assert (
+        open_loop_return(planar, v, SEED) > open_loop_return(planar, np.zeros_like(v), SEED) + 1.0
+    )

@@ -42,7 +42,9 @@ IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 TARGET_RATIO = 2.0
 
 
-def _episode(env: gym.Env, agent: SpeedControlAgent | None, seed: int, clock=time.perf_counter) -> float:  # noqa: ANN001
+def _episode(
+    env: gym.Env, agent: SpeedControlAgent | None, seed: int, clock=time.perf_counter
+) -> float:  # noqa: ANN001
     obs, info = env.reset(seed=seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     start = clock()

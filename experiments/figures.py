@@ -37,6 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import releq_gym  # noqa: E402,F401
+from agents.sb3_agents import atomic_savefig  # noqa: E402
 from agents.speed_control import SpeedControlAgent  # noqa: E402
 from releq_gym.control import speed_control  # noqa: E402
 from releq_gym.envs import episode_steps  # noqa: E402
@@ -136,7 +137,7 @@ def figure2(run: Run, path: Path) -> None:
     bx.legend()
     fig.suptitle(f"Fig. 2: planar body, eps = 0.1, rho = 2, from rest -- {run.label}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -165,7 +166,7 @@ def figure3(run: Run, path: Path, xi_re: np.ndarray) -> None:
         f"Fig. 3: satellite J = (1, 2, 3), eps = 0.1, rho = 1, xi(0) = (0, 0, 0.2) -- {run.label}"
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
 
 

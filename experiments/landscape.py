@@ -186,9 +186,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             ax.set_ylabel("episode return J(c)")
             ax.set_title(f"{env_id}, seed {args.seeds[0]}")
             ax.legend(loc="lower left", fontsize="small")
-        tmp = out / "landscape.tmp.png"
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(out / "landscape.png")
+        from agents.sb3_agents import atomic_savefig
+
+        atomic_savefig(fig, out / "landscape.png", dpi=110)
         print(f"wrote {out / 'landscape.png'}")
     return 0
 

@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import csv
 import glob
+import io
 import math
 import time
 from collections.abc import Sequence
@@ -248,11 +249,14 @@ def _fmt(value: Any) -> str:
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
     """All rows, every column of :data:`COLUMNS`."""
-    with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _fmt(row.get(k, "")) for k in COLUMNS})
+    from agents.sb3_agents import atomic_write_text
+
+    handle = io.StringIO()
+    writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _fmt(row.get(k, "")) for k in COLUMNS})
+    atomic_write_text(path, handle.getvalue())
 
 
 def write_markdown(rows: list[dict[str, Any]], path: Path, header: str) -> None:
@@ -285,7 +289,9 @@ def write_markdown(rows: list[dict[str, Any]], path: Path, header: str) -> None:
         for r in notes:
             lines.append(f"\n- {r['agent']} {r.get('setting', '')}: {r['note']}")
         lines.append("")
-    path.write_text("\n".join(lines) + "\n")
+    from agents.sb3_agents import atomic_write_text
+
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
@@ -336,7 +342,9 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
         ax.legend(fontsize=8, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    from agents.sb3_agents import atomic_savefig
+
+    atomic_savefig(fig, path, dpi=130)
     plt.close(fig)
 
 

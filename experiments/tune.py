@@ -273,10 +273,10 @@ def plot_history(study: Any, path: Path, env_id: str) -> None:
     ax.set_ylabel("mean validation return (raw)")
     ax.set_title(f"Optuna search, PPO on {env_id}")
     ax.legend(fontsize="small")
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    from agents.sb3_agents import atomic_savefig
+
+    atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

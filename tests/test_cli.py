@@ -171,6 +171,41 @@ def test_resume_after_interruption(tmp_path: Path) -> None:
     assert main(train_args(out, 6144, 0, "--resume")) == 0
 
 
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_off_policy_train_resume_keeps_the_replay_buffer(
+    capsys: Any, tmp_path: Path, algo: str
+) -> None:
+    import pickle
+
+    out = tmp_path / algo
+
+    def args(timesteps: int, *extra: str) -> list[str]:
+        return [
+            "train", "--algo", algo, "--env", ENV, "--timesteps", str(timesteps), "--seed", "0",
+            "--out", str(out), "--eval-freq", "256", "--eval-episodes", "1",
+            "--checkpoint-freq", "256", "--no-progress", *SHORT, "--override",
+            "learning_starts:128", "batch_size:32", "buffer_size:2000", "gradient_steps:1", *extra,
+        ]  # fmt: skip
+
+    assert main(args(512)) == 0
+    checkpoint = json.loads((out / "checkpoints" / "checkpoint.json").read_text())
+    assert checkpoint["files"]["replay_buffer"] == "replay_buffer_512.pkl"
+    assert main(args(768, "--resume")) == 0  # continue a finished run to a larger budget
+    status = json.loads((out / "run.json").read_text())
+    assert status["complete"] and [s["from"] for s in status["sessions"]] == [0, 512]
+    checkpoint = json.loads((out / "checkpoints" / "checkpoint.json").read_text())
+    with (out / "checkpoints" / checkpoint["files"]["replay_buffer"]).open("rb") as handle:
+        buffer = pickle.load(handle)
+    assert buffer.size() == 768  # the first session's transitions came back with the resume
+    capsys.readouterr()
+    code, out_text, err = run_cli(
+        capsys, "evaluate", "--agent", algo, "--model", str(out), "--env", ENV, "--episodes", "1",
+        "--json", "--no-progress", *SHORT,
+    )  # fmt: skip
+    assert code == 0, err
+    assert math.isfinite(json.loads(out_text)["episodes"][0]["return"])
+
+
 # ------------------------------------------------------------------------- benchmark
 def test_benchmark_smoke_resumes_and_plots(capsys: Any, tmp_path: Path) -> None:
     out = tmp_path / "bench"

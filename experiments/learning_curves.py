@@ -3,10 +3,11 @@
 For every trained agent and environment of a benchmark directory (``runs/<label>/<env>/seed_*/``)
 the periodic validation of :func:`agents.sb3_agents.train` (``evaluations.npz``: validation seeds
 ``5000 + k``) is averaged over episodes per seed, then shown as the mean over seeds with a 95%
-percentile-bootstrap interval of that mean (over seeds). The scripted agent's level (mean return
-and median final speed error of its test episodes in the same benchmark) is a dashed horizontal
-line, the zero-force agent's a dotted one. Validation and test episodes come from the same
-distribution of initial and target speeds but different seeds.
+percentile-bootstrap interval of that mean (over seeds). The scripted agent's level is a dashed
+horizontal line and the zero-force agent's a dotted one, both measured on **the same validation
+episodes** (seeds ``5000 + k``, the runs' environment keywords) when the plot is drawn, so that a
+curve and a line are directly comparable (:func:`validation_levels`; a few seconds).
+:func:`scripted_levels` gives the levels of the benchmark's own test episodes instead.
 
 Usage::
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from .stats import stratified_bootstrap_ci
 
-__all__ = ["load_curves", "plot_learning_curves", "scripted_levels", "main"]
+__all__ = ["load_curves", "plot_learning_curves", "scripted_levels", "validation_levels", "main"]
 
 
 def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
@@ -56,12 +57,53 @@ def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np
                 common = np.intersect1d(common, steps)
             returns = np.array([r[np.isin(s, common)] for s, r, _e in per_seed])
             errors = np.array([e[np.isin(s, common)] for s, _r, e in per_seed])
+            config = _run_config(sorted(env_dir.glob("seed_*"))[0])
             curves[(label_dir.name, env_dir.name)] = {
                 "timesteps": common,
                 "returns": returns,
                 "speed_errors": errors,
+                "episodes": int(
+                    np.load(sorted(env_dir.glob("seed_*/evaluations.npz"))[0])["results"].shape[1]
+                ),
+                "env_kwargs": config.get("env_kwargs") or {},
             }
     return curves
+
+
+def _run_config(seed_dir: Path) -> dict:
+    import yaml
+
+    file = seed_dir / "config.yml"
+    return (yaml.safe_load(file.read_text(encoding="utf-8")) or {}) if file.is_file() else {}
+
+
+def validation_levels(
+    env_id: str, episodes: int, env_kwargs: dict | None = None, algo: str = "scripted"
+) -> dict[str, float]:
+    """Mean return and median final speed error of an untrained agent on the validation seeds.
+
+    Args:
+        env_id: Environment id.
+        episodes: Validation episodes (seeds ``5000 + k``, as in training).
+        env_kwargs: Environment keywords of the training runs.
+        algo: ``scripted`` (default settings) or ``zero``.
+
+    Returns:
+        ``{"label", "return", "speed_error"}``.
+    """
+    from agents.evaluation import evaluate, make_agent, validation_seeds
+    from agents.sb3_agents import make_eval_env  # the environment validation runs in
+
+    env = make_eval_env(env_id, dict(env_kwargs or {}))
+    try:
+        result = evaluate(env, make_agent(algo, env), validation_seeds(episodes), agent_name=algo)
+    finally:
+        env.close()
+    return {
+        "label": algo,
+        "return": float(np.mean(result.column("return"))),
+        "speed_error": float(np.median(result.column("final_speed_error"))),
+    }
 
 
 def scripted_levels(
@@ -124,9 +166,13 @@ def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = Non
     curves = load_curves(benchmark_dir)
     if not curves:
         raise FileNotFoundError(f"no training runs with evaluations.npz under {benchmark_dir}/runs")
-    levels = scripted_levels(benchmark_dir)
-    zero_levels = scripted_levels(benchmark_dir, "zero")
     envs = sorted({env for _label, env in curves})
+    first = {env: next(d for (_l, e), d in sorted(curves.items()) if e == env) for env in envs}
+    levels, zero_levels = {}, {}
+    for env in envs:
+        spec = (env, first[env]["episodes"], first[env]["env_kwargs"])
+        levels[env] = validation_levels(*spec, algo="scripted")
+        zero_levels[env] = validation_levels(*spec, algo="zero")
     fig, axes = plt.subplots(2, len(envs), figsize=(5.5 * len(envs), 7), squeeze=False)
     for j, env in enumerate(envs):
         top, bottom = axes[0, j], axes[1, j]
@@ -147,13 +193,13 @@ def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = Non
                 level["return"],
                 color="k",
                 ls=style,
-                label=f"{level['label']} (test mean {level['return']:.3g})",
+                label=f"{level['label']} (same episodes, mean {level['return']:.3g})",
             )
             bottom.axhline(
                 level["speed_error"],
                 color="k",
                 ls=style,
-                label=f"{level['label']} (test median {level['speed_error']:.2g})",
+                label=f"{level['label']} (same episodes, median {level['speed_error']:.2g})",
             )
         top.set_title(env)
         top.set_ylabel("validation return (raw)")

@@ -217,3 +217,25 @@ def test_sb3_adapter_normalises_with_frozen_statistics(tmp_path: Any) -> None:
     run_episode(env, agent, seed=10_001)
     np.testing.assert_array_equal(frozen.obs_rms.mean, mean_before)  # never updated
     assert frozen.training is False and frozen.norm_reward is False
+
+
+@pytest.mark.parametrize("env_id", ["ReleqPlanarBody-v0", "ReleqSatellite-v0"])
+def test_learning_curve_levels_are_on_the_validation_episodes(env_id: str) -> None:
+    from agents.evaluation import validation_seeds
+    from experiments.learning_curves import validation_levels
+
+    short = {"duration": 8 * math.pi}
+    level = validation_levels(env_id, 3, short, algo="zero")
+    # zero force stays on the relative equilibrium: return = -w_speed T (initial - target)^2
+    env = gym.make(env_id, **short)
+    expected = []
+    for seed in validation_seeds(3):
+        _, info = env.reset(seed=seed)
+        gap = info["speed"] - info["target_speed"]
+        expected.append(-env.unwrapped.reward_weights["speed"] * 8 * math.pi * gap**2)
+    assert level["label"] == "zero"
+    assert level["return"] == pytest.approx(np.mean(expected), rel=1e-9)
+    scripted = validation_levels(env_id, 3, short)
+    # two primitives do not reach every target, but they get closer than zero force
+    assert scripted["return"] > level["return"]
+    assert scripted["speed_error"] < level["speed_error"]

@@ -308,6 +308,7 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
         env_rows = [r for r in rows if r["env_id"] == env_id and "time_to_target" in r]
         finite = [r["time_to_target"] for r in env_rows if r["reached"]]
         top = max(finite + [r["duration"] for r in env_rows] + [1.0]) * 1.5
+        placed: list[tuple[float, float]] = []
         for agent, (marker, color) in styles.items():
             pts = [r for r in env_rows if r["agent"] == agent]
             if not pts:
@@ -325,14 +326,23 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
                     edgecolors=color,
                     zorder=3,
                 )
-                ax.annotate(
-                    r["setting"],
-                    (x, max(y, 1e-2)),
-                    fontsize=7,
-                    xytext=(4, 3),
-                    textcoords="offset points",
-                )
-            ax.scatter([], [], marker=marker, color=color, label=agent)
+                if r["reached"] and agent != "ppo":  # PPO's many checkpoints: see the table
+                    here = (math.log10(x), math.log10(max(y, 1e-2)))
+                    near = sum(
+                        abs(here[0] - p[0]) < 0.15 and abs(here[1] - p[1]) < 0.08 for p in placed
+                    )
+                    placed.append(here)
+                    ax.annotate(
+                        r["setting"],
+                        (x, max(y, 1e-2)),
+                        fontsize=7,
+                        xytext=(4, 3 - 8 * near),  # stack the labels of nearby points
+                        textcoords="offset points",
+                    )
+            missed = sum(not r["reached"] for r in pts)
+            label = f"{agent} ({len(pts)} point{'s' * (len(pts) > 1)}"
+            label += f", {missed} never reached: open, top edge)" if missed else ")"
+            ax.scatter([], [], marker=marker, color=color, label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(r"control effort to target $\int_0^{t_{target}} |u|^2\,dt$")

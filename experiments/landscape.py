@@ -43,7 +43,7 @@ import numpy as np
 import releq_gym  # noqa: F401  (registers the ids)
 from agents.speed_control import SpeedControlAgent
 
-__all__ = ["open_loop_return", "scripted_actions", "split_parts", "main"]
+__all__ = ["open_loop_return", "scripted_actions", "split_parts", "bias_table", "main"]
 
 IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 SCALES = (0.2, 0.1, 0.05, 0.025)
@@ -129,6 +129,35 @@ def curve(env_id: str, seed: int, cs: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
+def bias_table(seeds: Sequence[int], biases: Sequence[float] = (0.001, 0.01)) -> str:
+    """Return of a constant action ``b e_i`` held over the whole episode, against zero force.
+
+    The planar body's transverse dynamics are integrators (``u1`` drives ``v1``, which moves the
+    lateral offset; ``u2`` drives ``omega``, which turns the heading), so a force bias grows the
+    pose error polynomially in time; on the satellite the spin makes them oscillatory and the
+    response to a bias stays bounded. A policy's small output bias costs accordingly.
+    """
+    lines = [
+        "| env | seed | J(0) | "
+        + " | ".join(f"J({b:g} e{i})" for b in biases for i in (1, 2))
+        + " |",
+        "|---|---|---|" + "---|" * (2 * len(biases)),
+    ]
+    for env_id in IDS:
+        env = gym.make(env_id)
+        steps = int(env.spec.max_episode_steps)
+        for seed in seeds:
+            cells = [open_loop_return(env, np.zeros((steps, 2), np.float32), seed)]
+            for b in biases:
+                for i in (0, 1):
+                    action = np.zeros(2, np.float32)
+                    action[i] = b
+                    cells.append(open_loop_return(env, np.tile(action, (steps, 1)), seed))
+            lines.append(f"| {env_id} | {seed} | " + " | ".join(f"{c:.4g}" for c in cells) + " |")
+        env.close()
+    return "\n".join(lines)
+
+
 def _table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| env | seed | direction | c | J(0) | even part | odd part | even / c^2 | odd / even |",
@@ -167,7 +196,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         "both on the planar body (where the return along the scripted line dips below J(0) "
         "before it rises near c = 1; see landscape.png).\n\n"
     )
-    atomic_write_text(out / "landscape.md", header + table + "\n")
+    bias = bias_table(args.seeds)
+    print(bias)
+    bias_header = (
+        "\n## A constant force bias\n\nThe return of a constant action `b e_i` (as a fraction of "
+        "`max_force`) held for the whole episode. The planar body's transverse dynamics are "
+        "integrators, so a bias grows the pose error polynomially in time; the satellite's spin "
+        "keeps the response bounded.\n\n"
+    )
+    atomic_write_text(out / "landscape.md", header + table + "\n" + bias_header + bias + "\n")
     if not args.no_plot:
         import matplotlib
 

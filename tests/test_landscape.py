@@ -59,3 +59,19 @@ def test_curvature_signs(directions) -> None:  # noqa: ANN001
     assert (
         open_loop_return(planar, v, SEED) > open_loop_return(planar, np.zeros_like(v), SEED) + 1.0
     )
+
+
+def test_a_small_force_bias_is_ruinous_only_on_the_planar_body() -> None:
+    # planar: integrators from force to pose error; satellite: the spin bounds the response
+    steps = 2048
+    for env_id, worst in (("ReleqPlanarBody-v0", None), ("ReleqSatellite-v0", 1.1)):
+        env = gym.make(env_id)
+        j0 = open_loop_return(env, np.zeros((steps, 2), np.float32), SEED)
+        for i in (0, 1):
+            action = np.zeros(2, np.float32)
+            action[i] = 1e-3
+            j = open_loop_return(env, np.tile(action, (steps, 1)), SEED)
+            if worst is None:
+                assert j < 100.0 * j0  # over 100x the cost of doing nothing, from a 0.1% bias
+            else:
+                assert j0 * worst < j < j0  # within 10%

@@ -20,7 +20,7 @@ from releq_gym.envs import PlanarBodyEnv, SatelliteEnv, episode_steps
 IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
 INFO_KEYS = {
     "g", "xi", "g_ref", "t", "speed", "target_speed", "force", "transverse_velocity", "pose_error",
-    "cost_speed", "cost_transverse", "cost_pose", "cost_force", "diverged",
+    "cost_speed", "cost_transverse", "cost_pose", "cost_force", "diverged", "termination_penalty",
 }  # fmt: skip
 
 

@@ -135,3 +135,68 @@ def test_env_step_is_the_reference_integrator(env_id):
         np.testing.assert_allclose(info["g"], g, rtol=0, atol=1e-12)
         np.testing.assert_allclose(info["xi"], xi, rtol=0, atol=1e-12)
         np.testing.assert_allclose(info["force"], u, rtol=0, atol=0)
+
+
+# ------------------------------------------------------------------- termination charge
+SPIN_OUT = {"ReleqPlanarBody-v0": (1.0, 0.0), "ReleqSatellite-v0": (1.0, 0.0)}
+
+
+def _spin_out(env_id: str, seed: int) -> tuple[float, int, dict]:
+    env = gym.make(env_id)
+    env.reset(seed=seed)
+    action = np.array(SPIN_OUT[env_id], np.float32)
+    total, steps = 0.0, 0
+    while True:
+        _, reward, terminated, truncated, info = env.step(action)
+        total += float(reward)
+        steps += 1
+        if terminated or truncated:
+            assert terminated and not truncated and info["diverged"]
+            return total, steps, {"reward": float(reward), **info, "env": env}
+
+
+@pytest.mark.parametrize("env_id", list(SPIN_OUT))
+def test_terminating_step_charges_the_rest_of_the_episode(env_id: str) -> None:
+    _total, steps, last = _spin_out(env_id, 0)
+    env = last["env"].unwrapped
+    w = env.reward_weights
+    rate = (
+        w["speed"] * last["cost_speed"]
+        + w["transverse"] * last["cost_transverse"]
+        + w["pose"] * last["cost_pose"]
+        + w["force"] * last["cost_force"]
+    )
+    remaining = 2048 - steps
+    assert remaining > 0 and rate >= 25.0  # a velocity component sits at the bound 5
+    assert last["termination_penalty"] == pytest.approx(remaining * env.dt * rate, rel=1e-12)
+    assert last["reward"] == pytest.approx(-env.dt * rate * (1 + remaining), rel=1e-12)
+
+
+@pytest.mark.parametrize("env_id", list(SPIN_OUT))
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_spinning_out_of_the_box_never_beats_doing_nothing(env_id: str, seed: int) -> None:
+    spin, _steps, _ = _spin_out(env_id, seed)
+    env = gym.make(env_id)
+    env.reset(seed=seed)
+    zero = np.zeros(2, np.float32)
+    total = 0.0
+    for _ in range(2048):
+        _, reward, terminated, truncated, info = env.step(zero)
+        total += float(reward)
+        assert info["termination_penalty"] == 0.0
+        if terminated or truncated:
+            break
+    assert spin < 5.0 * total  # both negative: spinning out costs over 5x doing nothing
+
+
+@pytest.mark.parametrize("env_id", list(SPIN_OUT))
+def test_termination_charge_is_the_same_in_the_vector_env(env_id: str) -> None:
+    _total, steps, last = _spin_out(env_id, 7)
+    venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    venv.reset(seed=7)
+    action = np.tile(np.array(SPIN_OUT[env_id], np.float32), (2, 1))
+    for _ in range(steps):
+        _, rewards, terminated, _, infos = venv.step(action)
+    assert terminated[0]
+    assert rewards[0] == last["reward"]
+    assert infos["termination_penalty"][0] == last["termination_penalty"]

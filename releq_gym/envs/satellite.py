@@ -85,6 +85,13 @@ class SatelliteEnv(ReleqEnv):
     bounded per step; scaling by `dt` keeps returns independent of `steps_per_period`. The four
     terms are in `info` (`cost_speed`, `cost_transverse`, `cost_pose`, `cost_force`).
 
+    **Termination charge.** The step that terminates (the velocity left its box) also charges the
+    rest of the episode at its own cost rate, `r -= (max_steps - step) dt * rate`, as if the state
+    stayed there (`info["termination_penalty"]`): otherwise, with every reward negative, leaving
+    the box on purpose would end the cost early (PPO found that: spin up past the bound in ~3 time
+    units). At the bound the rate is at least 25, against at most 4 for doing nothing from any
+    default initial speed.
+
     ## Starting State
 
     `R = R_ref = I` (or `options["g"]`), `omega = initial_speed * e3` (or `options["xi"]`), on the
@@ -102,11 +109,11 @@ class SatelliteEnv(ReleqEnv):
       (or `-1`), because Gymnasium's `TimeLimit` uses the registered step count otherwise and
       ends the episode at the earlier of the two.
     * Termination: only on divergence, a non-finite state or `|omega_i| > xi_limit` for some `i`
-      (`info["diverged"] = True`).
+      (`info["diverged"] = True`), with the termination charge of the Rewards section.
 
     `info` always holds `g` (the rotation, 3x3), `xi`, `g_ref`, `t`, `speed`, `target_speed`,
     `force` (the applied torque `u`), `transverse_velocity` (`|omega - speed e3|`), `pose_error`
-    (the tilt vector), the four cost terms and `diverged`. `controller_state()` returns the same
+    (the tilt vector), the four cost terms, `diverged` and `termination_penalty`. `controller_state()` returns the same
     for the latest state.
 
     ## Arguments
@@ -130,7 +137,8 @@ class SatelliteEnv(ReleqEnv):
 
     ## Version History
 
-    * v0: Initial version.
+    * v0: Initial version. (Before the first release, 2026-12-13: the terminating step charges the
+      rest of the episode, see Rewards; the earlier reward let an agent end its cost by diverging.)
     """
 
     def __init__(

@@ -14,7 +14,21 @@ State layout
 One float64 row per environment (``state[i]``, see the ``COL_*`` constants): ``g`` (9, row-major),
 ``xi`` (3), ``g_ref`` (9), the step count, the target speed, and the outputs of the last step:
 reward, speed, transverse velocity, pose error (2), the four cost terms, the applied force (2),
-terminated, truncated, diverged. Observations go to a separate ``(N, 8)`` float32 array.
+terminated, truncated, diverged, termination charge. Observations go to a separate ``(N, 8)``
+float32 array.
+
+Termination
+-----------
+The episode terminates when the state leaves the velocity box (a component of ``xi`` beyond
+``xi_limit``, or a non-finite state). Every reward is negative, so an episode that simply stopped
+there would let an agent escape the rest of its cost by leaving the box on purpose (PPO found
+exactly that on the satellite: spin up past the bound within ~3 time units). The terminating step
+therefore also charges the rest of the episode at that step's cost rate, as if the state stayed
+there: ``reward -= (max_steps - step) * dt * rate``. When a velocity component leaves the box its
+clipped value is ``xi_limit = 5``, so the rate is at least 25 (transverse weight 1), against at
+most ``100 * 0.2^2 = 4`` for doing nothing from any initial speed of the default range: spinning
+out of the box costs far more than not trying. The charge is ``info["termination_penalty"]`` (0 on
+every other step).
 
 Pose error (why this side of the quotient)
 ------------------------------------------
@@ -65,7 +79,8 @@ COL_FORCE = 32  # 2
 COL_TERMINATED = 34
 COL_TRUNCATED = 35
 COL_DIVERGED = 36
-STATE_WIDTH = 37
+COL_PENALTY = 37  # termination charge of the last step (0 unless it terminated), see _evaluate
+STATE_WIDTH = 38
 
 OBS_DIM = 8
 
@@ -149,12 +164,13 @@ def _evaluate(code, P, row, obs, a0, a1):
     cost_pose = p0 * p0 + p1 * p1
     cost_force = a0 * a0 + a1 * a1
     w = P_WEIGHTS
-    row[COL_REWARD] = -P[P_DT] * (
+    rate = (
         P[w] * cost_speed
         + P[w + 1] * cost_transverse
         + P[w + 2] * cost_pose
         + P[w + 3] * cost_force
     )
+    row[COL_REWARD] = -P[P_DT] * rate
     row[COL_SPEED] = speed
     row[COL_TRANSVERSE] = transverse
     row[COL_POSE], row[COL_POSE + 1] = e0, e1
@@ -171,6 +187,12 @@ def _evaluate(code, P, row, obs, a0, a1):
     row[COL_DIVERGED] = 1.0 if diverged else 0.0
     row[COL_TERMINATED] = row[COL_DIVERGED]
     row[COL_TRUNCATED] = 1.0 if row[COL_STEP] >= P[P_MAX_STEPS] else 0.0
+    # leaving the box ends the episode; charge its rest at this step's rate (module docstring)
+    penalty = 0.0
+    if diverged:
+        penalty = max(P[P_MAX_STEPS] - row[COL_STEP], 0.0) * P[P_DT] * rate
+    row[COL_PENALTY] = penalty
+    row[COL_REWARD] -= penalty
 
 
 @nb.njit(cache=True, fastmath=_FAST, nogil=True, error_model="numpy")
@@ -479,7 +501,7 @@ _IDENTITY_STATE.setflags(write=False)
 
 INFO_KEYS = (
     "g", "xi", "g_ref", "t", "speed", "target_speed", "force", "transverse_velocity", "pose_error",
-    "cost_speed", "cost_transverse", "cost_pose", "cost_force", "diverged",
+    "cost_speed", "cost_transverse", "cost_pose", "cost_force", "diverged", "termination_penalty",
 )  # fmt: skip
 
 
@@ -505,6 +527,7 @@ def info_from_row(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[floa
         "cost_pose": v[COL_COST_POSE],
         "cost_force": v[COL_COST_FORCE],
         "diverged": v[COL_DIVERGED] != 0.0,
+        "termination_penalty": v[COL_PENALTY],
     }
     return info, v
 
@@ -531,4 +554,5 @@ def info_from_state(state: np.ndarray, dt: float) -> dict[str, np.ndarray]:
         "cost_pose": s[:, COL_COST_POSE],
         "cost_force": s[:, COL_COST_FORCE],
         "diverged": s[:, COL_DIVERGED] != 0.0,
+        "termination_penalty": s[:, COL_PENALTY],
     }

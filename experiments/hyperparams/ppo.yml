@@ -12,6 +12,11 @@
 # (zero force scores -113 and the scripted agent -9.2 / -10.6 on the same validation episodes.)
 # Details, plots and every trial: experiments/results/tune/README.md.
 #
+# CAVEAT: the search ran before the termination charge (releq_gym.envs.task, "Termination"); the
+# satellite winner's plateau at -30.3 was an exploit of the earlier reward (spin past the velocity
+# bound within 3-5 time units, ending the episode and its cost). Its entry is kept as a starting
+# point; the search is to be rerun under the corrected reward.
+#
 # Both winners use gSDE resampled every 8 steps (state-dependent exploration: the observation
 # holds the phase clock) and VecNormalize on observations. n_timesteps is the standard
 # benchmark's budget (experiments/configs/standard.yaml), 3.3x the search's.

@@ -41,7 +41,8 @@ Cost (mapping to the environment's reward)
     evaluation's 1e-2 tolerance (1.4e-3 with the default ``terminal_speed_weight``); under the
     current weights (100, 1, 1, 0.1) the offset is 1e-4 without it and 5e-5 with it, so the term
     is a guard for weight sets like the former. The action bound ``|action_i| <= 1`` is a hard box
-    constraint.
+    constraint. The environment's termination charge (leaving the velocity box) is not modelled:
+    the MPC's own cost keeps it far from the box (every benchmark episode runs to its end).
 
 Receding horizon
     Re-plans every ``replan_every`` environment steps from the measured ``info["xi"]``,

@@ -1,12 +1,16 @@
 # Standard benchmark: 5 training seeds of PPO on both ids plus every agent without training,
 # all on the same 20 test episodes (seeds 10000 + k) of the default task (2048 steps, 201 time units).
 #
+# PPO hyperparameters: experiments/hyperparams/ppo.yml (per id, from the Optuna search of
+# experiments/results/tune/README.md, 150k timesteps per trial); here 500k timesteps per seed,
+# validated every 25k steps on the search's 5 validation episodes (seeds 5000 + k).
+#
 # Sized for < 60 min on a 2-core machine with `--jobs 2`:
-#   PPO: 10 runs x 300k timesteps at ~1400 steps per CPU second  ~ 36 min of one core
-#   MPC: 2 x 3 episodes at ~150 s each (512 re-plans)            ~ 15 min of one core
-#   scripted / zero / random: 20 episodes each, ~1 min in total
-# i.e. ~27 min of wall time on 2 idle cores (see experiments/results/standard/benchmark.md for the
-# measured wall time).
+#   PPO: 10 runs x 500k timesteps at ~1200 steps per CPU second   ~ 70 min of one core
+#   MPC: 2 x 3 episodes at ~150 s each (512 re-plans)               ~ 15 min of one core
+#   scripted / zero / random: 20 episodes each                        ~ 1 min
+# i.e. ~43 min of wall time on 2 idle cores (the measured wall time is in
+# experiments/results/standard/benchmark.md and the README).
 #
 #   releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard --jobs 2
 name: standard
@@ -20,9 +24,9 @@ agents:
     kwargs: {epsilon: 0.1}
   - name: ppo
     seeds: [0, 1, 2, 3, 4]
-    timesteps: 300000
-    eval_freq: 20000
-    eval_episodes: 3
+    timesteps: 500000
+    eval_freq: 25000
+    eval_episodes: 5
     checkpoint_freq: 50000
   - name: mpc
     episodes: 3

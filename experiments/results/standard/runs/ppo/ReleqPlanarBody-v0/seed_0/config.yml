@@ -2,43 +2,46 @@ algo: ppo
 env_id: ReleqPlanarBody-v0
 seed: 0
 hyperparams:
-  n_timesteps: 300000.0
+  n_timesteps: 500000.0
   policy: MlpPolicy
   n_envs: 8
-  normalize: dict(norm_obs=True, norm_reward=True)
-  n_steps: 1024
-  batch_size: 256
-  n_epochs: 20
+  normalize: dict(norm_obs=True, norm_reward=False)
+  n_steps: 256
+  batch_size: 64
   gamma: 0.995
   gae_lambda: 0.99
-  learning_rate: 0.0001013
-  clip_range: 0.3
-  ent_coef: 0.0001534
-  vf_coef: 0.5
+  learning_rate: 7.794e-05
+  clip_range: 0.2
+  ent_coef: 9.833e-06
+  n_epochs: 5
   max_grad_norm: 0.5
-  policy_kwargs: dict(log_std_init=-2.7449, net_arch=dict(pi=[64, 64], vf=[64, 64]))
+  use_sde: true
+  sde_sample_freq: 8
+  policy_kwargs: dict(log_std_init=-0.5523, net_arch=dict(pi=[64, 64], vf=[64, 64]),
+    activation_fn=nn.ReLU)
 env_kwargs: {}
-timesteps: 300000
+timesteps: 500000
 n_envs: 8
 normalize: true
 normalize_kwargs:
   norm_obs: true
-  norm_reward: true
+  norm_reward: false
   gamma: 0.995
 policy: MlpPolicy
 algo_kwargs:
-  n_steps: 1024
-  batch_size: 256
-  n_epochs: 20
+  n_steps: 256
+  batch_size: 64
   gamma: 0.995
   gae_lambda: 0.99
-  learning_rate: 0.0001013
-  clip_range: 0.3
-  ent_coef: 0.0001534
-  vf_coef: 0.5
+  learning_rate: 7.794e-05
+  clip_range: 0.2
+  ent_coef: 9.833e-06
+  n_epochs: 5
   max_grad_norm: 0.5
+  use_sde: true
+  sde_sample_freq: 8
   policy_kwargs:
-    log_std_init: -2.7449
+    log_std_init: -0.5523
     net_arch:
       pi:
       - 64
@@ -46,9 +49,10 @@ algo_kwargs:
       vf:
       - 64
       - 64
+    activation_fn: <class 'torch.nn.modules.activation.ReLU'>
 eval:
-  freq: 20000
-  episodes: 3
+  freq: 25000
+  episodes: 5
   seeds: 5000 + k
 checkpoint_freq: 50000
 torch_threads: 1
@@ -68,8 +72,8 @@ versions:
   scipy: 1.17.1
   numba: 0.68.1
   optuna: 5.1.0
-git_commit: 0da064762b401c55b20cc25db6fb85a3ccfcf53f
+git_commit: 98db1510bc083f738f3a5a0d8c0ef2050cfe4b73
 git_dirty: true
 command: releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard
   --jobs 2 --no-progress
-date: '2026-12-13T11:41:49+00:00'
+date: '2026-12-13T14:02:54+00:00'

@@ -2,43 +2,46 @@ algo: ppo
 env_id: ReleqSatellite-v0
 seed: 1
 hyperparams:
-  n_timesteps: 300000.0
+  n_timesteps: 500000.0
   policy: MlpPolicy
   n_envs: 8
   normalize: dict(norm_obs=True, norm_reward=True)
   n_steps: 1024
-  batch_size: 256
-  n_epochs: 20
-  gamma: 0.995
-  gae_lambda: 0.99
-  learning_rate: 0.0001013
+  batch_size: 128
+  gamma: 0.99
+  gae_lambda: 0.9
+  learning_rate: 0.0002014
   clip_range: 0.3
-  ent_coef: 0.0001534
-  vf_coef: 0.5
+  ent_coef: 0.0001947
+  n_epochs: 5
   max_grad_norm: 0.5
-  policy_kwargs: dict(log_std_init=-2.7449, net_arch=dict(pi=[64, 64], vf=[64, 64]))
+  use_sde: true
+  sde_sample_freq: 8
+  policy_kwargs: dict(log_std_init=-0.8782, net_arch=dict(pi=[64, 64], vf=[64, 64]),
+    activation_fn=nn.Tanh)
 env_kwargs: {}
-timesteps: 300000
+timesteps: 500000
 n_envs: 8
 normalize: true
 normalize_kwargs:
   norm_obs: true
   norm_reward: true
-  gamma: 0.995
+  gamma: 0.99
 policy: MlpPolicy
 algo_kwargs:
   n_steps: 1024
-  batch_size: 256
-  n_epochs: 20
-  gamma: 0.995
-  gae_lambda: 0.99
-  learning_rate: 0.0001013
+  batch_size: 128
+  gamma: 0.99
+  gae_lambda: 0.9
+  learning_rate: 0.0002014
   clip_range: 0.3
-  ent_coef: 0.0001534
-  vf_coef: 0.5
+  ent_coef: 0.0001947
+  n_epochs: 5
   max_grad_norm: 0.5
+  use_sde: true
+  sde_sample_freq: 8
   policy_kwargs:
-    log_std_init: -2.7449
+    log_std_init: -0.8782
     net_arch:
       pi:
       - 64
@@ -46,9 +49,10 @@ algo_kwargs:
       vf:
       - 64
       - 64
+    activation_fn: <class 'torch.nn.modules.activation.Tanh'>
 eval:
-  freq: 20000
-  episodes: 3
+  freq: 25000
+  episodes: 5
   seeds: 5000 + k
 checkpoint_freq: 50000
 torch_threads: 1
@@ -68,8 +72,8 @@ versions:
   scipy: 1.17.1
   numba: 0.68.1
   optuna: 5.1.0
-git_commit: 22eb5a867bf7e2fa1ac2cb962c4a1fcda9d2a3db
+git_commit: ef85e315043b13b8c89bcc7aadda44a83e60b17b
 git_dirty: true
 command: releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard
   --jobs 2 --no-progress
-date: '2026-12-13T11:16:02+00:00'
+date: '2026-12-13T14:08:50+00:00'

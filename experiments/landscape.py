@@ -43,7 +43,9 @@ import numpy as np
 import releq_gym  # noqa: F401  (registers the ids)
 from agents.speed_control import SpeedControlAgent
 
-__all__ = ["open_loop_return", "scripted_actions", "split_parts", "bias_table", "main"]
+__all__ = [
+    "open_loop_return", "scripted_actions", "directions", "split_parts", "bias_table", "main",
+]  # fmt: skip
 
 IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 SCALES = (0.2, 0.1, 0.05, 0.025)
@@ -81,9 +83,23 @@ def scripted_actions(env: gym.Env, seed: int, epsilon: float = 0.1) -> np.ndarra
             return np.array(rows)
 
 
-def split_parts(env: gym.Env, direction: np.ndarray, seed: int, c: float) -> tuple[float, float]:
-    """``(even, odd)`` parts of ``J(c v) - J(0)``: ``(J(c) + J(-c)) / 2 - J(0)``, ``(J(c) - J(-c)) / 2``."""
-    j0 = open_loop_return(env, np.zeros_like(direction), seed)
+def directions(env: gym.Env, seed: int) -> dict[str, np.ndarray]:
+    """The scripted agent's actions on ``seed`` and Gaussian noise of the same RMS (seeded by it)."""
+    scripted = scripted_actions(env, seed)
+    rms = float(np.sqrt(np.mean(scripted.astype(np.float64) ** 2)))
+    noise = np.random.default_rng(seed).standard_normal(scripted.shape)
+    return {"scripted": scripted, "random": (rms * noise).astype(np.float32)}
+
+
+def split_parts(
+    env: gym.Env, direction: np.ndarray, seed: int, c: float, j0: float | None = None
+) -> tuple[float, float]:
+    """``(even, odd)`` parts of ``J(c v) - J(0)``: ``(J(c) + J(-c)) / 2 - J(0)``, ``(J(c) - J(-c)) / 2``.
+
+    ``j0``: ``J(0)`` if already known (it is computed otherwise).
+    """
+    if j0 is None:
+        j0 = open_loop_return(env, np.zeros_like(direction), seed)
     jp = open_loop_return(env, (c * direction).astype(np.float32), seed)
     jm = open_loop_return(env, (-c * direction).astype(np.float32), seed)
     return 0.5 * (jp + jm) - j0, 0.5 * (jp - jm)
@@ -96,21 +112,14 @@ def measure(
     env = gym.make(env_id)
     rows = []
     for seed in seeds:
-        scripted = scripted_actions(env, seed)
-        rms = float(np.sqrt(np.mean(scripted.astype(np.float64) ** 2)))
-        rng = np.random.default_rng(seed)
-        directions = {
-            "scripted": scripted,
-            "random": (rms * rng.standard_normal(scripted.shape)).astype(np.float32),
-        }
-        j0 = open_loop_return(env, np.zeros_like(scripted), seed)
-        j1 = open_loop_return(env, scripted, seed)
-        for name, v in directions.items():
+        found = directions(env, seed)
+        j0 = open_loop_return(env, np.zeros_like(found["scripted"]), seed)
+        for name, v in found.items():
             for c in scales:
-                even, odd = split_parts(env, v, seed, c)
+                even, odd = split_parts(env, v, seed, c, j0)
                 rows.append(
                     {"env": env_id, "seed": seed, "direction": name, "c": c, "J0": j0,
-                     "J_scripted": j1, "even": even, "odd": odd, "Q": even / c**2}
+                     "even": even, "odd": odd, "Q": even / c**2}
                 )  # fmt: skip
     env.close()
     return rows
@@ -119,11 +128,8 @@ def measure(
 def curve(env_id: str, seed: int, cs: np.ndarray) -> dict[str, np.ndarray]:
     """``J(c v)`` over ``cs`` along the scripted and a random direction (for the plot)."""
     env = gym.make(env_id)
-    scripted = scripted_actions(env, seed)
-    rms = float(np.sqrt(np.mean(scripted.astype(np.float64) ** 2)))
-    random = (rms * np.random.default_rng(seed).standard_normal(scripted.shape)).astype(np.float32)
     out = {}
-    for name, v in (("scripted", scripted), ("random", random)):
+    for name, v in directions(env, seed).items():
         out[name] = np.array([open_loop_return(env, (c * v).astype(np.float32), seed) for c in cs])
     env.close()
     return out

@@ -7,7 +7,6 @@ percentile-bootstrap interval of that mean (over seeds). The scripted agent's le
 horizontal line and the zero-force agent's a dotted one, both measured on **the same validation
 episodes** (seeds ``5000 + k``, the runs' environment keywords) when the plot is drawn, so that a
 curve and a line are directly comparable (:func:`validation_levels`; a few seconds).
-:func:`scripted_levels` gives the levels of the benchmark's own test episodes instead.
 
 Usage::
 
@@ -17,7 +16,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -25,7 +23,7 @@ import numpy as np
 
 from .stats import stratified_bootstrap_ci
 
-__all__ = ["load_curves", "plot_learning_curves", "scripted_levels", "validation_levels", "main"]
+__all__ = ["load_curves", "plot_learning_curves", "validation_levels", "main"]
 
 
 def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
@@ -48,23 +46,22 @@ def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np
                             data["timesteps"],
                             data["results"].mean(axis=1),
                             np.nanmean(data["final_speed_errors"], axis=1),
+                            data["results"].shape[1],
                         )
                     )
             if not per_seed:
                 continue
             common = per_seed[0][0]
-            for steps, _r, _e in per_seed[1:]:
+            for steps, _r, _e, _n in per_seed[1:]:
                 common = np.intersect1d(common, steps)
-            returns = np.array([r[np.isin(s, common)] for s, r, _e in per_seed])
-            errors = np.array([e[np.isin(s, common)] for s, _r, e in per_seed])
+            returns = np.array([r[np.isin(s, common)] for s, r, _e, _n in per_seed])
+            errors = np.array([e[np.isin(s, common)] for s, _r, e, _n in per_seed])
             config = _run_config(sorted(env_dir.glob("seed_*"))[0])
             curves[(label_dir.name, env_dir.name)] = {
                 "timesteps": common,
                 "returns": returns,
                 "speed_errors": errors,
-                "episodes": int(
-                    np.load(sorted(env_dir.glob("seed_*/evaluations.npz"))[0])["results"].shape[1]
-                ),
+                "episodes": int(per_seed[0][3]),
                 "env_kwargs": config.get("env_kwargs") or {},
             }
     return curves
@@ -104,32 +101,6 @@ def validation_levels(
         "return": float(np.mean(result.column("return"))),
         "speed_error": float(np.median(result.column("final_speed_error"))),
     }
-
-
-def scripted_levels(
-    benchmark_dir: str | Path, algo: str = "scripted"
-) -> dict[str, dict[str, float]]:
-    """Mean return and median final speed error of an untrained agent's row, per env id.
-
-    Args:
-        benchmark_dir: Output directory of ``releq benchmark``.
-        algo: ``scripted`` (default), ``zero``, ...
-
-    Returns:
-        ``{env: {"label": ..., "return": ..., "speed_error": ...}}`` (first matching label).
-    """
-    levels: dict[str, dict[str, float]] = {}
-    for file in sorted(Path(benchmark_dir).glob("runs/*/*/evaluation.json")):
-        record = json.loads(file.read_text(encoding="utf-8"))
-        if record.get("algo") != algo or record["env_id"] in levels:
-            continue
-        episodes = record["episodes"]
-        levels[record["env_id"]] = {
-            "label": record["agent"],
-            "return": float(np.mean([e["return"] for e in episodes])),
-            "speed_error": float(np.median([e["final_speed_error"] for e in episodes])),
-        }
-    return levels
 
 
 def _band(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -43,6 +43,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from agents.sb3_agents import atomic_savefig, atomic_write_text
+
 RESULTS = Path(__file__).resolve().parent / "results"
 ENV_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 EVAL_SEED = 10_000
@@ -249,8 +251,6 @@ def _fmt(value: Any) -> str:
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
     """All rows, every column of :data:`COLUMNS`."""
-    from agents.sb3_agents import atomic_write_text
-
     handle = io.StringIO()
     writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
@@ -289,8 +289,6 @@ def write_markdown(rows: list[dict[str, Any]], path: Path, header: str) -> None:
         for r in notes:
             lines.append(f"\n- {r['agent']} {r.get('setting', '')}: {r['note']}")
         lines.append("")
-    from agents.sb3_agents import atomic_write_text
-
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 
@@ -352,8 +350,6 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
         ax.legend(fontsize=8, loc="best")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    from agents.sb3_agents import atomic_savefig
-
     atomic_savefig(fig, path, dpi=130)
     plt.close(fig)
 

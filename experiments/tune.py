@@ -145,6 +145,11 @@ def objective(
     return last["value"]
 
 
+def study_location(out: str | Path, env_id: str) -> tuple[str, str]:
+    """``(study name, storage URL)`` of the study of ``env_id`` in ``out``: one SQLite file per id."""
+    return f"ppo_{env_id}", f"sqlite:///{Path(out) / f'study_{env_id}.db'}"
+
+
 def run_study(
     env_id: str,
     trials: int,
@@ -164,9 +169,10 @@ def run_study(
     out.mkdir(parents=True, exist_ok=True)
     work = out / f"work_{env_id}"  # per study: two studies may share ``out``
     work.mkdir(exist_ok=True)
+    name, storage = study_location(out, env_id)
     study = optuna.create_study(
-        study_name=f"ppo_{env_id}",
-        storage=f"sqlite:///{out / f'study_{env_id}.db'}",
+        study_name=name,
+        storage=storage,
         load_if_exists=True,
         direction="maximize",
         # the zoo's choices: random start-up trials, then TPE; median pruning after a third
@@ -300,7 +306,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         db = Path(args.out) / f"study_{args.env}.db"
         if not db.is_file():
             parser.error(f"no stored study {db}")
-        study = optuna.load_study(study_name=f"ppo_{args.env}", storage=f"sqlite:///{db}")
+        name, storage = study_location(args.out, args.env)
+        study = optuna.load_study(study_name=name, storage=storage)
         write_report(
             study, Path(args.out), args.env, args.timesteps, args.evaluations, args.eval_episodes
         )

@@ -6,21 +6,18 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from experiments.landscape import open_loop_return, scripted_actions, split_parts
+from experiments import landscape
+from experiments.landscape import open_loop_return, split_parts
 
 SEED = 10_000
 
 
 @pytest.fixture(scope="module")
 def directions() -> dict[str, dict[str, np.ndarray]]:
-    out = {}
-    for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0"):
-        env = gym.make(env_id)
-        scripted = scripted_actions(env, SEED)
-        rms = float(np.sqrt(np.mean(scripted.astype(np.float64) ** 2)))
-        noise = np.random.default_rng(0).standard_normal(scripted.shape)
-        out[env_id] = {"scripted": scripted, "random": (rms * noise).astype(np.float32)}
-    return out
+    return {
+        env_id: landscape.directions(gym.make(env_id), SEED)
+        for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
+    }
 
 
 @pytest.mark.parametrize("direction", ["scripted", "random"])

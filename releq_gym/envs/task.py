@@ -79,7 +79,7 @@ COL_FORCE = 32  # 2
 COL_TERMINATED = 34
 COL_TRUNCATED = 35
 COL_DIVERGED = 36
-COL_PENALTY = 37  # termination charge of the last step (0 unless it terminated), see _evaluate
+COL_PENALTY = 37  # termination charge of the last step (0 unless it terminated): Termination
 STATE_WIDTH = 38
 
 OBS_DIM = 8

@@ -2,7 +2,7 @@
 # all on the same 20 test episodes (seeds 10000 + k) of the default task (2048 steps, 201 time units).
 #
 # PPO hyperparameters: experiments/hyperparams/ppo.yml (per id, from the Optuna search of
-# experiments/results/tune/README.md, 150k timesteps per trial); here 500k timesteps per seed,
+# experiments/results/tune2/README.md, 150k timesteps per trial); here 500k timesteps per seed,
 # validated every 25k steps on the search's 5 validation episodes (seeds 5000 + k).
 #
 # Sized for < 60 min on a 2-core machine with `--jobs 2`:

@@ -5,11 +5,11 @@ ReleqSatellite-v0:
   n_steps: 1024
   batch_size: 128
   gamma: 0.9995
-  learning_rate: 6.195314051755469e-05
-  ent_coef: 1.203135390315943e-06
+  learning_rate: 5.4989011658416445e-05
+  ent_coef: 1.7229266772357282e-06
   clip_range: 0.2
   n_epochs: 10
-  gae_lambda: 0.9
+  gae_lambda: 0.99
   max_grad_norm: 0.5
-  policy_kwargs: dict(log_std_init=-2.9709, net_arch=dict(pi=[128, 128], vf=[128,
+  policy_kwargs: dict(log_std_init=-2.9879, net_arch=dict(pi=[128, 128], vf=[128,
     128]), activation_fn=nn.ReLU)

@@ -1,0 +1,32 @@
+# Standard benchmark: 5 training seeds of PPO on both ids plus every agent without training,
+# all on the same 20 test episodes (seeds 10000 + k) of the default task (2048 steps, 201 time units).
+#
+# PPO hyperparameters: experiments/hyperparams/ppo.yml (per id, from the Optuna search of
+# experiments/results/tune2/README.md, 150k timesteps per trial); here 500k timesteps per seed,
+# validated every 25k steps on the search's 5 validation episodes (seeds 5000 + k).
+#
+# Sized for < 60 min on a 2-core machine with `--jobs 2`:
+#   PPO: 10 runs x 500k timesteps at ~1200 steps per CPU second   ~ 70 min of one core
+#   MPC: 2 x 3 episodes at ~150 s each (512 re-plans)               ~ 15 min of one core
+#   scripted / zero / random: 20 episodes each                        ~ 1 min
+# i.e. ~43 min of wall time on 2 idle cores (the measured wall time is in
+# experiments/results/standard/benchmark.md and the README).
+#
+#   releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard --jobs 2
+name: standard
+envs: [ReleqPlanarBody-v0, ReleqSatellite-v0]
+env_kwargs: {}
+evaluation: {episodes: 20, seed: 0}
+agents:
+  - name: zero
+  - name: random
+  - name: scripted
+    kwargs: {epsilon: 0.1}
+  - name: ppo
+    seeds: [0, 1, 2, 3, 4]
+    timesteps: 500000
+    eval_freq: 25000
+    eval_episodes: 5
+    checkpoint_freq: 50000
+  - name: mpc
+    episodes: 3

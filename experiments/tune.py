@@ -13,7 +13,7 @@ Usage::
 
 :func:`write_report` writes ``trials_<env>.csv``, ``summary_<env>.json`` and ``best_<env>.yml``;
 the budget actually used for ``experiments/hyperparams/ppo.yml`` is stated in
-``experiments/results/tune/README.md``.
+``experiments/results/tune2/README.md`` (the search under the final reward).
 """
 
 from __future__ import annotations

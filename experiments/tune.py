@@ -303,10 +303,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.report_only:
         import optuna
 
-        db = Path(args.out) / f"study_{args.env}.db"
+        name, storage = study_location(args.out, args.env)
+        db = Path(storage.removeprefix("sqlite:///"))
         if not db.is_file():
             parser.error(f"no stored study {db}")
-        name, storage = study_location(args.out, args.env)
         study = optuna.load_study(study_name=name, storage=storage)
         write_report(
             study, Path(args.out), args.env, args.timesteps, args.evaluations, args.eval_episodes

@@ -138,16 +138,15 @@ def test_env_step_is_the_reference_integrator(env_id):
 
 
 # ------------------------------------------------------------------- termination charge
-SPIN_OUT = {"ReleqPlanarBody-v0": (1.0, 0.0), "ReleqSatellite-v0": (1.0, 0.0)}
+SPIN_OUT = np.array([1.0, 0.0], np.float32)  # full force on u1 leaves the box on both bodies
 
 
 def _spin_out(env_id: str, seed: int) -> tuple[float, int, dict]:
     env = gym.make(env_id)
     env.reset(seed=seed)
-    action = np.array(SPIN_OUT[env_id], np.float32)
     total, steps = 0.0, 0
     while True:
-        _, reward, terminated, truncated, info = env.step(action)
+        _, reward, terminated, truncated, info = env.step(SPIN_OUT)
         total += float(reward)
         steps += 1
         if terminated or truncated:
@@ -155,7 +154,7 @@ def _spin_out(env_id: str, seed: int) -> tuple[float, int, dict]:
             return total, steps, {"reward": float(reward), **info, "env": env}
 
 
-@pytest.mark.parametrize("env_id", list(SPIN_OUT))
+@pytest.mark.parametrize("env_id", IDS)
 def test_terminating_step_charges_the_rest_of_the_episode(env_id: str) -> None:
     _total, steps, last = _spin_out(env_id, 0)
     env = last["env"].unwrapped
@@ -172,7 +171,7 @@ def test_terminating_step_charges_the_rest_of_the_episode(env_id: str) -> None:
     assert last["reward"] == pytest.approx(-env.dt * rate * (1 + remaining), rel=1e-12)
 
 
-@pytest.mark.parametrize("env_id", list(SPIN_OUT))
+@pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_spinning_out_of_the_box_never_beats_doing_nothing(env_id: str, seed: int) -> None:
     spin, _steps, _ = _spin_out(env_id, seed)
@@ -189,12 +188,12 @@ def test_spinning_out_of_the_box_never_beats_doing_nothing(env_id: str, seed: in
     assert spin < 5.0 * total  # both negative: spinning out costs over 5x doing nothing
 
 
-@pytest.mark.parametrize("env_id", list(SPIN_OUT))
+@pytest.mark.parametrize("env_id", IDS)
 def test_termination_charge_is_the_same_in_the_vector_env(env_id: str) -> None:
     _total, steps, last = _spin_out(env_id, 7)
     venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
     venv.reset(seed=7)
-    action = np.tile(np.array(SPIN_OUT[env_id], np.float32), (2, 1))
+    action = np.tile(SPIN_OUT, (2, 1))
     for _ in range(steps):
         _, rewards, terminated, _, infos = venv.step(action)
     assert terminated[0]

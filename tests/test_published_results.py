@@ -12,16 +12,21 @@ STANDARD = ROOT / "experiments" / "results" / "standard"
 TUNE = ROOT / "experiments" / "results" / "tune2"
 
 
+ENV_IDS = yaml.safe_load((STANDARD / "config.yaml").read_text())["envs"]
+
+
 def _table_rows(text: str) -> list[str]:
-    ids = (" | ReleqPlanarBody-v0 | ", " | ReleqSatellite-v0 | ")
+    cells = [f" | {env_id} | " for env_id in ENV_IDS]
     return [
-        line for line in text.splitlines() if line.startswith("| ") and any(i in line for i in ids)
+        line
+        for line in text.splitlines()
+        if line.startswith("| ") and any(c in line for c in cells)
     ]
 
 
 def test_readme_benchmark_table_is_the_committed_benchmark() -> None:
     published = _table_rows((STANDARD / "benchmark.md").read_text())
-    assert len(published) == 10  # 5 agents x 2 ids
+    assert len(published) == 5 * len(ENV_IDS)  # zero, random, scripted, ppo, mpc
     readme_rows = _table_rows((ROOT / "README.md").read_text())
     for row in published:
         assert row in readme_rows, row
@@ -36,12 +41,12 @@ def test_readme_wall_time_is_the_recorded_one() -> None:
 
 def test_ppo_yml_holds_the_searched_winners() -> None:
     entries = yaml.safe_load((ROOT / "experiments" / "hyperparams" / "ppo.yml").read_text())
-    for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0"):
+    for env_id in ENV_IDS:
         best = yaml.safe_load((TUNE / f"best_{env_id}.yml").read_text())[env_id]
         entry = entries[env_id]
         for key, value in best.items():
             if key == "policy_kwargs":  # the file wraps the long line; compare without blanks
-                assert value.replace(" ", "") in entry[key].replace(" ", ""), (env_id, key)
+                assert value.replace(" ", "") == entry[key].replace(" ", ""), (env_id, key)
             elif isinstance(value, float):
                 assert abs(entry[key] - value) <= 1e-3 * abs(value), (env_id, key)
             else:

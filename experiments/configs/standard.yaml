@@ -5,12 +5,12 @@
 # experiments/results/tune2/README.md, 150k timesteps per trial); here 500k timesteps per seed,
 # validated every 25k steps on the search's 5 validation episodes (seeds 5000 + k).
 #
-# Sized for < 60 min on a 2-core machine with `--jobs 2`:
-#   PPO: 10 runs x 500k timesteps at ~1200 steps per CPU second   ~ 70 min of one core
-#   MPC: 2 x 3 episodes at ~150 s each (512 re-plans)               ~ 15 min of one core
-#   scripted / zero / random: 20 episodes each                        ~ 1 min
-# i.e. ~43 min of wall time on 2 idle cores (the measured wall time is in
-# experiments/results/standard/benchmark.md and the README).
+# Sized for < 60 min on a 2-core machine with `--jobs 2`. Measured on the development machine
+# (experiments/results/standard/benchmark.md, sessions.json), with the tune2 hyperparameters:
+#   PPO: 10 runs x 500k timesteps, 3.7 (planar) / 5.7 (satellite) min per run   ~ 47 min of one core
+#   MPC: 2 x 3 episodes (512 re-plans each)
+#   scripted / zero / random: 20 episodes each                                   ~ 1 min
+# whole grid: 28.9 min of wall time.
 #
 #   releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard --jobs 2
 name: standard

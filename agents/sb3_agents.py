@@ -45,16 +45,12 @@ returns: the adapter normalises observations with frozen statistics and never no
 
 from __future__ import annotations
 
-import datetime as _dt
 import io
 import json
 import math
 import os
 import pickle
-import platform
 import shutil
-import subprocess
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -65,12 +61,15 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+from .errors import ConfigError
 from .evaluation import (
     SB3_ALGOS,
     check_training_seed,
     evaluate,
     validation_seeds,
 )
+from .io import atomic_write_bytes, atomic_write_text, read_yaml
+from .provenance import environment_info
 
 __all__ = [
     "ConfigError",
@@ -90,35 +89,6 @@ __all__ = [
 ]
 
 
-class ConfigError(ValueError):
-    """A configuration (hyperparameter file, benchmark config, run directory) is invalid."""
-
-
-# ---------------------------------------------------------------------------------------- I/O
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and :func:`os.replace`."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def atomic_savefig(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> None:
-    """``fig.savefig(path, **kwargs)`` atomically (the format follows ``path``'s suffix)."""
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format=Path(path).suffix.lstrip(".") or "png", **kwargs)
-    atomic_write_bytes(path, buffer.getvalue())
-
-
 def _save_model(model: Any, path: Path) -> None:
     buffer = io.BytesIO()
     model.save(buffer)
@@ -135,64 +105,6 @@ def _save_replay_buffer(model: Any, path: Path) -> None:
     atomic_write_bytes(path, buffer.getvalue())
 
 
-# ------------------------------------------------------------------------------ provenance
-def _git(*args: str) -> str | None:
-    root = Path(__file__).resolve().parents[1]
-    try:
-        out = subprocess.run(
-            ["git", *args], cwd=root, capture_output=True, text=True, timeout=10, check=True
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip()
-
-
-def environment_info() -> dict[str, Any]:
-    """Machine, package versions and git commit, for configs and benchmark tables."""
-    from importlib import metadata
-
-    versions: dict[str, str] = {"python": platform.python_version()}
-    for dist in (
-        "releq_gym",
-        "stable_baselines3",
-        "torch",
-        "gymnasium",
-        "numpy",
-        "scipy",
-        "numba",
-        "optuna",
-    ):
-        try:
-            versions[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            pass
-    commit = _git("rev-parse", "HEAD")
-    status = _git("status", "--porcelain", "--untracked-files=no")
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as handle:
-            for line in handle:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return {
-        "machine": {
-            "hostname": platform.node(),
-            "platform": platform.platform(),
-            "cpu": cpu,
-            "cpu_count": os.cpu_count(),
-            "affinity": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        },
-        "versions": versions,
-        "git_commit": commit,
-        "git_dirty": bool(status) if status is not None else None,
-        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-    }
-
-
 # ----------------------------------------------------------------------------- hyperparams
 def hyperparams_dir() -> Path:
     """The directory ``experiments/hyperparams`` of the installed (or editable) package."""
@@ -202,16 +114,6 @@ def hyperparams_dir() -> Path:
     if spec is None or not spec.submodule_search_locations:
         raise ConfigError("the 'experiments' package is not importable; install releq_gym")
     return Path(list(spec.submodule_search_locations)[0]) / "hyperparams"
-
-
-def read_yaml(file: Path, what: str) -> Any:
-    """Parse a YAML file; :class:`ConfigError` (one line) if it is missing or invalid."""
-    if not file.is_file():
-        raise ConfigError(f"{what} not found: {file}")
-    try:
-        return yaml.safe_load(file.read_text(encoding="utf-8"))
-    except yaml.YAMLError as error:
-        raise ConfigError(f"{file}: invalid YAML ({str(error).splitlines()[0]})") from error
 
 
 def load_hyperparams(

@@ -37,7 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import releq_gym  # noqa: E402,F401
-from agents.sb3_agents import atomic_savefig  # noqa: E402
+from agents.io import atomic_savefig  # noqa: E402
 from agents.speed_control import SpeedControlAgent  # noqa: E402
 from releq_gym.control import speed_control  # noqa: E402
 from releq_gym.envs import episode_steps  # noqa: E402

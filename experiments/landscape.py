@@ -190,7 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from agents.sb3_agents import atomic_write_text
+    from agents.io import atomic_write_text
 
     header = (
         "# Return near zero force\n\n`python -m experiments.landscape` (see its docstring). "
@@ -229,7 +229,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ax.set_ylabel("episode return J(c)")
             ax.set_title(f"{env_id}, seed {args.seeds[0]}")
             ax.legend(loc="lower left", fontsize="small")
-        from agents.sb3_agents import atomic_savefig
+        from agents.io import atomic_savefig
 
         atomic_savefig(fig, out / "landscape.png", dpi=110)
         print(f"wrote {out / 'landscape.png'}")

@@ -185,7 +185,7 @@ def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = Non
     fig.tight_layout()
     target = Path(out) if out is not None else benchmark_dir / "learning_curves.png"
     target.parent.mkdir(parents=True, exist_ok=True)
-    from agents.sb3_agents import atomic_savefig
+    from agents.io import atomic_savefig
 
     atomic_savefig(fig, target, dpi=110)
     plt.close(fig)

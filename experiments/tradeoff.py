@@ -43,7 +43,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from agents.sb3_agents import atomic_savefig, atomic_write_text
+from agents.io import atomic_savefig, atomic_write_text
 
 RESULTS = Path(__file__).resolve().parent / "results"
 ENV_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")

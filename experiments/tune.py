@@ -206,7 +206,8 @@ def write_report(
     """Write ``trials_<env>.csv``, ``summary_<env>.json``, ``best_<env>.yml`` and ``history_<env>.png``."""
     import yaml
 
-    from agents.sb3_agents import atomic_write_text, environment_info
+    from agents.io import atomic_write_text
+    from agents.provenance import environment_info
 
     rows = []
     for t in study.trials:
@@ -279,7 +280,7 @@ def plot_history(study: Any, path: Path, env_id: str) -> None:
     ax.set_ylabel("mean validation return (raw)")
     ax.set_title(f"Optuna search, PPO on {env_id}")
     ax.legend(fontsize="small")
-    from agents.sb3_agents import atomic_savefig
+    from agents.io import atomic_savefig
 
     atomic_savefig(fig, path, dpi=110)
     plt.close(fig)

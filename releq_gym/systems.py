@@ -2,23 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from .lie import SE2, SO3
 from .mechanics import MechanicalSystem
-
-
-def _positive(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return value
+from .validation import positive
 
 
 def planar_body(mass: float = 1.0, inertia: float = 1.0, arm: float = 1.0) -> MechanicalSystem:
@@ -37,9 +27,9 @@ def planar_body(mass: float = 1.0, inertia: float = 1.0, arm: float = 1.0) -> Me
     Raises:
         ValueError: naming the parameter that is non-positive or non-finite.
     """
-    m = _positive("mass", mass)
-    J = _positive("inertia", inertia)
-    h = _positive("arm (h > 0 is needed for Assumption 2)", arm)
+    m = positive("mass", mass)
+    J = positive("inertia", inertia)
+    h = positive("arm (h > 0 is needed for Assumption 2)", arm)
     I = np.diag([J, m, m])
     # b = I^{-1} f  =>  f = I b
     B = np.array([[0.0, -h / J], [1.0 / m, 0.0], [0.0, 1.0 / m]])
@@ -62,7 +52,7 @@ def satellite(inertia: Sequence[float] = (1.0, 2.0, 3.0)) -> MechanicalSystem:
     values = tuple(inertia) if isinstance(inertia, (list, tuple, np.ndarray)) else None
     if values is None or len(values) != 3:
         raise ValueError(f"inertia must be a sequence (J1, J2, J3) of three numbers, got {inertia!r}")
-    J = [_positive(f"inertia J{i + 1}", v) for i, v in enumerate(values)]
+    J = [positive(f"inertia J{i + 1}", v) for i, v in enumerate(values)]
     if abs(J[0] - J[1]) <= 1e-9 * max(J[0], J[1]):
         raise ValueError(
             f"inertia J1 = J2 = {J[0]} breaks Assumption 2 (nonlinear controllability): "

@@ -1,8 +1,9 @@
 """Argument checks, defined once for every layer: clear errors that name the argument.
 
-Each check returns the validated, converted value or raises ``ValueError`` (or ``TypeError`` for
-a value of the wrong kind) whose message starts with the argument's name, so that a user reading
-it knows which input to change. Booleans are never accepted as numbers.
+Each check returns the validated, converted value or raises ``ValueError`` (or, for a value of the
+wrong kind, :class:`ArgumentTypeError`, which is both a ``TypeError`` and a ``ValueError``) whose
+message starts with the argument's name, so that a user reading it knows which input to change.
+Booleans are never accepted as numbers.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "ArgumentTypeError",
     "finite",
     "finite_array",
     "in_range",
@@ -23,13 +25,18 @@ __all__ = [
 ]
 
 
+class ArgumentTypeError(TypeError, ValueError):
+    """An argument of the wrong kind (a string for a number, ...): catchable as either base."""
+
+
 def _number(name: str, value: Any) -> float:
+    message = f"{name} must be finite and a number, got {value!r}"
     if isinstance(value, (bool, np.bool_)) or isinstance(value, (str, bytes)):
-        raise TypeError(f"{name} must be a number, got {value!r}")
+        raise ArgumentTypeError(message)
     try:
         return float(value)
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a number, got {value!r}") from None
+        raise ArgumentTypeError(message) from None
 
 
 def finite(name: str, value: Any) -> float:
@@ -84,7 +91,7 @@ def in_range(
 def integer(name: str, value: Any, minimum: int | None = None, maximum: int | None = None) -> int:
     """An ``int`` (not a bool, not a float) within ``[minimum, maximum]`` where given."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
+        raise ArgumentTypeError(f"{name} must be an integer, got {value!r}")
     k = int(value)
     if minimum is not None and k < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value!r}")
@@ -103,11 +110,13 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     try:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(
-            f"{name} must be an array of numbers of shape {shape}, got {value!r}"
+        raise ArgumentTypeError(
+            f"{name} must be a finite array of numbers of shape {shape}, got {value!r}"
         ) from None
     if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got shape {array.shape}")
+        raise ValueError(
+            f"{name} must be a finite array of shape {shape}, got shape {array.shape}"
+        )
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ValueError(f"{name} must be a finite array (no NaN or inf), got {value!r}")
     return array

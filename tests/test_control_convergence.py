@@ -1,6 +1,6 @@
 """Convergence of Proposition 10 and non-accumulation under Proposition 11 (continuous time).
 
-Errors are Euclidean norms in the paper's coordinates (``shared/design/ALGORITHM_NOTES.md`` sec. 1):
+Errors are Euclidean norms in the paper's coordinates (the conventions of ``docs/design.md``):
 velocity error ``|xi(4 pi) - sigma* xi_re|`` and transverse pose error
 ``|P_B log(g0*^{-1} g(4 pi))|``. Both must fall as ``eps^3`` (fitted log-log slope >= 2.5 over
 ``eps in {0.2, 0.1, 0.05}``).
@@ -91,7 +91,8 @@ def test_pre_asymptotic_cancellation_is_only_pre_asymptotic():
 
 
 def test_notes_table_values():
-    """ALGORITHM_NOTES sec. 4: rho = 1 from sigma = 0.2 on the RE, three primitives."""
+    """Reference table: rho = 1 from sigma = 0.2 on the RE, three primitives (values measured with
+    this reconstruction of Proposition 10, recorded in ``docs/design.md``)."""
     expected = {
         "planar": ((3.6e-4, 4.5e-5, 5.6e-6), (2.0e-3, 2.5e-4, 3.1e-5)),
         "satellite_123": ((1.4e-3, 1.5e-4, 1.9e-5), None),

@@ -1,5 +1,5 @@
-"""Reference values of the paper's worked examples (provenance: Nordkvist & Bullo, Examples 12 and 13;
-``shared/design/ALGORITHM_NOTES.md`` section 2), Definition 4's span test, the closed-form
+"""Reference values of the paper's worked examples (provenance: Nordkvist & Bullo, Examples 12 and 13,
+computed by hand from the printed data), Definition 4's span test, the closed-form
 exponentials, Lemma 3 and the assumption checks of ``releq_gym.control``."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Proposition 10 (``change_speed`` motion primitive), driving a plant.
 
 The paper prints the correction of the second half but not the input of the first; the
-reconstruction (``shared/design/ALGORITHM_NOTES.md`` section 3, from Proposition 2) is:
+reconstruction used here follows from Proposition 2 (the derivation is in ``docs/design.md``):
 
 0. Measure ``g(0)``, ``xi(0)``; ``xi_error = (xi(0) - sigma xi_re) / eps^2`` and
    ``nu_error = log(g0^{-1} g(0)) / eps^2``.
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mechanics import MechanicalSystem
-from ._checks import finite_array, finite_scalar
+from ..validation import finite, finite_array
 from .configuration_inversion import ConfigurationInversion, configuration_inversion
 from .frequencies import DEFAULT_SPAN_TOL
 from .signals import AnalyticSignal
@@ -115,7 +115,7 @@ def _check(
 ) -> None:
     system_data(system).require(system, ASSUMPTIONS)
     for name, value in (("eps", eps), ("sigma", sigma), ("rho", rho)):
-        finite_scalar(name, value)
+        finite(name, value)
     if not 0.0 < eps < 1.0:
         raise ValueError(f"Proposition 10 needs 0 < eps << 1, got eps = {eps}")
     k = system.group.matrix_dim

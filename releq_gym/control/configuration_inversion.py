@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mechanics import MechanicalSystem
-from ._checks import finite_array, finite_scalar
+from ..validation import finite, finite_array
 from .signals import AnalyticSignal, TrigSeries
 from .system_data import system_data
 from .transform import F_Q_inverse
@@ -96,7 +96,7 @@ def configuration_inversion(
     """
     data = system_data(system)
     data.require(system, ASSUMPTIONS)
-    sigma = finite_scalar("sigma", sigma)
+    sigma = finite("sigma", sigma)
     mu = finite_array("mu", mu, (system.m,))
     mu.setflags(write=False)
     return ConfigurationInversion(sigma=sigma, mu=mu, B=data.B, system=system)

@@ -19,27 +19,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..lie import SE2, SO3
 from ..mechanics import MechanicalSystem
 from .change_speed import ASSUMPTIONS, ChangeSpeedResult, change_speed
 from .frequencies import DEFAULT_SPAN_TOL
 from .signals import AnalyticSignal
 
 Array = np.ndarray
-
-
-def _project(group, g: Array) -> Array:  # noqa: ANN001
-    """Nearest group element (polar factor of the rotation block)."""
-    g = np.array(g, dtype=float)
-    if group is SO3:
-        U, _, Vt = np.linalg.svd(g)
-        return U @ Vt
-    if group is SE2:
-        U, _, Vt = np.linalg.svd(g[:2, :2])
-        g[:2, :2] = U @ Vt
-        g[2] = (0.0, 0.0, 1.0)
-        return g
-    return g
 
 
 @dataclass
@@ -126,7 +111,7 @@ class OdePlant:
             y_end = sol.y[:, -1]
         else:
             y_end = sol.y[:, -1]
-        self.g = _project(system.group, y_end[: k * k].reshape(k, k))
+        self.g = system.group.project(y_end[: k * k].reshape(k, k))
         self.xi = y_end[k * k :].copy()
         self.t += duration
         if t_eval is None:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mechanics import MechanicalSystem
-from ._checks import finite_array, finite_scalar
+from ..validation import finite, finite_array
 from .frequencies import DEFAULT_SPAN_TOL, ForcingFrequencies, forcing_frequencies, lambda_of_Z
 from .signals import AnalyticSignal, TrigSeries
 from .system_data import system_data
@@ -220,7 +220,7 @@ def speed_inversion(
     """
     data = system_data(system)
     data.require(system, ASSUMPTIONS)
-    sigma = finite_scalar("sigma", sigma)
+    sigma = finite("sigma", sigma)
     eta = finite_array("eta", eta, (system.n,))
     B, S, n, m = data.B, data.S, system.n, system.m
     two_pi = 2.0 * math.pi

@@ -1,8 +1,8 @@
 """Base class of the matrix Lie groups used by releq_gym.
 
 Every group is a namespace of static maps between the group (as ``(k, k)`` matrices) and its Lie
-algebra (as coordinate vectors of length ``dim``). Conventions follow the paper (Nordkvist & Bullo)
-and ``shared/design/ALGORITHM_NOTES.md`` section 1:
+algebra (as coordinate vectors of length ``dim``). Conventions follow the paper (Nordkvist & Bullo,
+Section II) and are written out in ``docs/design.md``:
 
 * ``ad(xi) @ eta == vee(hat(xi) @ hat(eta) - hat(eta) @ hat(xi))`` (the bracket ``[xi, eta]``);
 * ``ad_star(xi) == ad(xi).T`` (dual basis);
@@ -31,6 +31,10 @@ class MatrixLieGroup(abc.ABC):
     matrix_dim: ClassVar[int]
     #: Short name, used in error messages and reprs.
     name: ClassVar[str]
+    #: Size of the rotation block (the leading ``rotation_dim x rotation_dim`` block of ``g``).
+    rotation_dim: ClassVar[int]
+    #: Integer that selects this group's closed forms in compiled kernels (one per group).
+    kernel_code: ClassVar[int]
 
     @staticmethod
     @abc.abstractmethod
@@ -113,3 +117,28 @@ class MatrixLieGroup(abc.ABC):
     def distance_from_group(cls, g: Array) -> float:
         """How far a matrix is from the group (0 for an exact element); see subclasses."""
         raise NotImplementedError
+
+    @classmethod
+    def project(cls, g: Array) -> Array:
+        """The nearest group element: the rotation block replaced by its polar factor.
+
+        For a matrix group of rigid motions (``SO(n)`` or ``SE(n)`` in homogeneous form) the
+        rotation block ``R`` (the leading ``r x r`` block) is replaced by ``U V^T`` from its SVD
+        ``R = U S V^T`` (the orthogonal matrix nearest ``R`` in the Frobenius norm), with the sign
+        of the last singular direction flipped when ``det(U V^T) < 0``; the translation column is
+        kept and the last row is reset to ``(0, ..., 0, 1)``. ``project(g) == g`` for a group
+        element, to rounding.
+        """
+        g = np.array(g, dtype=float)
+        k = cls.matrix_dim
+        if g.shape != (k, k):
+            raise ValueError(f"g must be a ({k}, {k}) matrix for {cls.name}, got shape {g.shape}")
+        r = cls.rotation_dim
+        U, _, Vt = np.linalg.svd(g[:r, :r])
+        if np.linalg.det(U @ Vt) < 0.0:
+            U[:, -1] = -U[:, -1]
+        g[:r, :r] = U @ Vt
+        if r < k:
+            g[r, :] = 0.0
+            g[r, r] = 1.0
+        return g

@@ -34,6 +34,8 @@ class SE2(MatrixLieGroup):
     dim = 3
     matrix_dim = 3
     name = "SE(2)"
+    rotation_dim = 2
+    kernel_code = 1
 
     @staticmethod
     def hat(xi: Array) -> Array:

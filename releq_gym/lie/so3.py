@@ -28,6 +28,8 @@ class SO3(MatrixLieGroup):
     dim = 3
     matrix_dim = 3
     name = "SO(3)"
+    rotation_dim = 3
+    kernel_code = 0
 
     @staticmethod
     def hat(xi: Array) -> Array:

@@ -119,6 +119,36 @@ class MatrixLieGroup(abc.ABC):
         raise NotImplementedError
 
     @classmethod
+    def check_element(cls, name: str, g: object, tol: float = 1e-6) -> Array:
+        """A float copy of ``g`` after checking it is a group element.
+
+        Raises ``ValueError`` naming ``name`` unless ``g`` is a finite ``(k, k)`` matrix with
+        :meth:`distance_from_group` at most ``tol`` (e.g. ``2 I`` or a reflection is rejected);
+        :meth:`project` gives the nearest element of a matrix that drifted off by rounding.
+        """
+        k = cls.matrix_dim
+        try:
+            array = np.array(g, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{name} must be a ({k}, {k}) matrix of {cls.name}, got {g!r}"
+            ) from None
+        if array.shape != (k, k):
+            raise ValueError(
+                f"{name} must be a ({k}, {k}) matrix of {cls.name}, got shape {array.shape}"
+            )
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"{name} must be finite, got {array.tolist()}")
+        distance = cls.distance_from_group(array)
+        if not distance <= tol:
+            raise ValueError(
+                f"{name} is not an element of {cls.name}: distance from the group "
+                f"{distance:.3e} > tol = {tol:g} (rotation block not orthogonal with det 1, or "
+                f"last row not (0, ..., 0, 1)); {cls.name}.project({name}) is the nearest element"
+            )
+        return array
+
+    @classmethod
     def project(cls, g: Array) -> Array:
         """The nearest group element: the rotation block replaced by its polar factor.
 

@@ -103,7 +103,7 @@ def median(scores: np.ndarray | Sequence[float]) -> float:
 
 def _strata(scores: np.ndarray | Sequence[Sequence[float]]) -> list[np.ndarray]:
     if isinstance(scores, np.ndarray) or (
-        len(scores) > 0 and np.isscalar(scores[0])  # type: ignore[index]
+        len(scores) > 0 and np.isscalar(scores[0])
     ):
         array = np.asarray(scores, dtype=np.float64)
         if array.ndim == 1:

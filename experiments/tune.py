@@ -4,12 +4,22 @@ As the zoo's ``--optimize``: a TPE sampler over the zoo's PPO search space (narr
 task demands, see :func:`sample_ppo_params`), a median pruner on intermediate validation returns,
 each trial a short training run of :func:`agents.sb3_agents.train` scored by the mean **raw**
 return of its last validation (validation seeds ``5000 + k``, never the test seeds). The study is
-stored in SQLite so that it can be resumed and inspected, and every trial is written to a CSV.
+stored (by default in SQLite in ``--out``) so that it can be resumed and inspected, and every trial
+is written to a CSV.
 
-Usage::
+Usage (``releq tune`` takes the same flags)::
 
     python -m experiments.tune --env ReleqSatellite-v0 --trials 12 --timesteps 60000 \\
         --out experiments/results/tune
+
+Distributed: ``--storage`` names a shared Optuna storage, an RDB URL (``sqlite:///study.db``,
+``postgresql://user:pw@host/db``) or a journal file (any other path; Optuna's
+``JournalStorage`` with a ``JournalFileBackend``, safe for several processes on one machine or
+on a shared file system), and ``--study-name`` the study; every command started with the same
+pair joins one study, on any number of machines. ``--n-workers K`` starts K local worker
+processes that share the trials of this command (``--trials`` in all). The sampler and the
+median pruner read every worker's trials from the storage, so pruning compares across workers,
+and the report is written from the whole study.
 
 :func:`write_report` writes ``trials_<env>.csv``, ``summary_<env>.json`` and ``best_<env>.yml``;
 the budget actually used for ``experiments/hyperparams/ppo.yml`` is stated in
@@ -29,7 +39,20 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["sample_ppo_params", "objective", "run_study", "write_report", "plot_history", "main"]
+from agents.errors import ConfigError
+
+__all__ = [
+    "add_arguments",
+    "main",
+    "objective",
+    "open_storage",
+    "plot_history",
+    "run_from_args",
+    "run_study",
+    "sample_ppo_params",
+    "study_location",
+    "write_report",
+]
 
 
 def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
@@ -150,6 +173,88 @@ def study_location(out: str | Path, env_id: str) -> tuple[str, str]:
     return f"ppo_{env_id}", f"sqlite:///{Path(out) / f'study_{env_id}.db'}"
 
 
+def _import_optuna() -> Any:
+    try:
+        import optuna
+    except ImportError as error:
+        raise ConfigError(
+            f'tuning needs Optuna, which is not installed ({error}): pip install "releq_gym[train]"'
+        ) from None
+    return optuna
+
+
+def open_storage(storage: str) -> Any:
+    """An Optuna storage from ``--storage``: an RDB URL (``scheme://...``) or a journal file.
+
+    Raises:
+        ConfigError: Naming the storage, if it cannot be opened.
+    """
+    optuna = _import_optuna()
+    if "://" in storage:
+        import sqlalchemy.exc
+
+        try:
+            return optuna.storages.RDBStorage(storage)
+        except (ImportError, OSError, ValueError, sqlalchemy.exc.SQLAlchemyError) as error:
+            first = str(error).splitlines()[0] if str(error) else type(error).__name__
+            raise ConfigError(
+                f"--storage {storage!r}: cannot open the database ({type(error).__name__}: {first})"
+            ) from None
+    from optuna.storages.journal import JournalFileBackend
+
+    path = Path(storage)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return optuna.storages.JournalStorage(JournalFileBackend(str(path)))
+    except OSError as error:
+        raise ConfigError(
+            f"--storage {storage!r}: cannot open the journal file ({error})"
+        ) from None
+
+
+def _split(trials: int, workers: int) -> list[int]:
+    """``trials`` shared out over ``workers`` (the first ones take the remainder)."""
+    return [trials // workers + (i < trials % workers) for i in range(workers)]
+
+
+def _optimize(
+    env_id: str,
+    trials: int,
+    timesteps: int,
+    work: Path,
+    storage: str,
+    study_name: str,
+    n_evaluations: int,
+    eval_episodes: int,
+    seed: int,
+    sampler_seed: int,
+    startup_trials: int,
+    timeout: float | None,
+    env_kwargs: dict[str, Any] | None,
+    n_envs: int,
+) -> None:
+    """One worker: load the shared study and run ``trials`` trials of it."""
+    optuna = _import_optuna()
+    study = optuna.load_study(
+        study_name=study_name,
+        storage=open_storage(storage),
+        # the zoo's choices: random start-up trials, then TPE; median pruning after a third
+        # of the validations
+        sampler=optuna.samplers.TPESampler(seed=sampler_seed, n_startup_trials=startup_trials),
+        pruner=optuna.pruners.MedianPruner(
+            n_startup_trials=5, n_warmup_steps=max(1, n_evaluations // 3)
+        ),
+    )
+    study.optimize(
+        lambda trial: objective(
+            trial, env_id, timesteps, n_evaluations, eval_episodes, seed, work, env_kwargs, n_envs
+        ),
+        n_trials=trials,
+        timeout=timeout,
+        catch=(ValueError, RuntimeError),
+    )
+
+
 def run_study(
     env_id: str,
     trials: int,
@@ -161,39 +266,96 @@ def run_study(
     timeout: float | None = None,
     env_kwargs: dict[str, Any] | None = None,
     n_envs: int = 8,
+    storage: str | None = None,
+    study_name: str | None = None,
+    n_workers: int = 1,
 ) -> Any:
-    """Run (or resume) the study ``ppo_<env_id>`` stored in ``out/study_<env_id>.db``."""
-    import optuna
+    """Run (or resume) a study and write its report into ``out``.
 
+    Args:
+        env_id: Environment id.
+        trials: Trials this call runs (shared out over the workers).
+        timesteps: Training timesteps per trial.
+        out: Report folder (and the default storage's).
+        n_evaluations: Validations per trial (the pruner's steps).
+        eval_episodes: Episodes per validation.
+        seed: Training seed of every trial; worker ``i``'s sampler is seeded ``seed + i``.
+        timeout: Seconds per worker.
+        env_kwargs: Environment keywords.
+        n_envs: Training environments per trial.
+        storage: RDB URL or journal file (default: ``out/study_<env_id>.db``).
+        study_name: Study name (default ``ppo_<env_id>``).
+        n_workers: Local worker processes (1: this process).
+
+    Returns:
+        The study, loaded from the storage after every worker finished.
+
+    Raises:
+        ConfigError: For a storage that cannot be opened.
+        RuntimeError: If a worker process fails.
+    """
+    optuna = _import_optuna()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    work = out / f"work_{env_id}"  # per study: two studies may share ``out``
+    default_name, default_storage = study_location(out, env_id)
+    name = study_name or default_name
+    storage = storage or default_storage
+    optuna.create_study(
+        study_name=name, storage=open_storage(storage), load_if_exists=True, direction="maximize"
+    )
+    work = out / f"work_{name}"  # per study: two studies may share ``out``
     work.mkdir(exist_ok=True)
-    name, storage = study_location(out, env_id)
-    study = optuna.create_study(
-        study_name=name,
+    common = dict(
+        env_id=env_id,
+        timesteps=timesteps,
+        work=work,
         storage=storage,
-        load_if_exists=True,
-        direction="maximize",
-        # the zoo's choices: random start-up trials, then TPE; median pruning after a third
-        # of the validations
-        sampler=optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(8, trials)),
-        pruner=optuna.pruners.MedianPruner(
-            n_startup_trials=5, n_warmup_steps=max(1, n_evaluations // 3)
-        ),
+        study_name=name,
+        n_evaluations=n_evaluations,
+        eval_episodes=eval_episodes,
+        seed=seed,
+        startup_trials=min(8, trials),
+        timeout=timeout,
+        env_kwargs=env_kwargs,
+        n_envs=n_envs,
     )
     start = time.perf_counter()
-    study.optimize(
-        lambda trial: objective(
-            trial, env_id, timesteps, n_evaluations, eval_episodes, seed, work, env_kwargs, n_envs
-        ),
-        n_trials=trials,
-        timeout=timeout,
-        catch=(ValueError, RuntimeError),
-    )
+    shares = [k for k in _split(trials, max(1, n_workers)) if k > 0]
+    if len(shares) <= 1:
+        _optimize(trials=trials, sampler_seed=seed, **common)  # type: ignore[arg-type]
+    else:
+        import multiprocessing
+
+        context = multiprocessing.get_context("spawn")
+        workers = [
+            context.Process(
+                target=_optimize,
+                kwargs={**common, "trials": share, "sampler_seed": seed + i},
+                name=f"tune-worker-{i}",
+            )
+            for i, share in enumerate(shares)
+        ]
+        for worker in workers:
+            worker.start()
+        try:
+            for worker in workers:
+                worker.join()
+        except BaseException:
+            for worker in workers:
+                worker.terminate()
+            raise
+        failed = [w.name for w in workers if w.exitcode != 0]
+        if failed:
+            raise RuntimeError(f"tuning workers failed: {', '.join(failed)} (see their output)")
+    study = optuna.load_study(study_name=name, storage=open_storage(storage))
     study.set_user_attr(
         f"session_{int(time.time())}",
-        {"trials": trials, "timesteps": timesteps, "seconds": time.perf_counter() - start},
+        {
+            "trials": trials,
+            "timesteps": timesteps,
+            "workers": len(shares),
+            "seconds": time.perf_counter() - start,
+        },
     )
     shutil.rmtree(work, ignore_errors=True)
     write_report(study, out, env_id, timesteps, n_evaluations, eval_episodes)
@@ -286,42 +448,109 @@ def plot_history(study: Any, path: Path, env_id: str) -> None:
     plt.close(fig)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m experiments.tune --env ID --trials N --timesteps T --out DIR``."""
-    parser = argparse.ArgumentParser(description="Optuna search for PPO (zoo style).")
-    parser.add_argument("--env", required=True)
-    parser.add_argument("--trials", type=int, default=12)
-    parser.add_argument("--timesteps", type=int, default=60_000)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the flags of ``releq tune`` (``python -m experiments.tune``) to ``parser``."""
+    parser.add_argument("--env", required=True, help="environment id, e.g. ReleqSatellite-v0")
+    parser.add_argument(
+        "--trials", type=int, default=12, help="trials of this command (all workers)"
+    )
+    parser.add_argument("--timesteps", type=int, default=60_000, help="training steps per trial")
     parser.add_argument("--evaluations", type=int, default=4, help="validations per trial")
     parser.add_argument("--eval-episodes", type=int, default=3)
+    parser.add_argument("--n-envs", type=int, default=8, help="training environments per trial")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout", type=float, default=None, help="seconds for the session")
-    parser.add_argument("--out", default="experiments/results/tune")
+    parser.add_argument(
+        "--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="environment keywords"
+    )
+    parser.add_argument("--out", default="experiments/results/tune", help="report folder")
+    parser.add_argument(
+        "--storage",
+        default=None,
+        help="shared study storage: an RDB URL (sqlite:///..., postgresql://...) or a journal "
+        "file path (default: sqlite in --out, one file per id)",
+    )
+    parser.add_argument("--study-name", default=None, help="study name (default ppo_<env>)")
+    parser.add_argument(
+        "--n-workers", type=int, default=1, help="local worker processes joining the study"
+    )
     parser.add_argument(
         "--report-only", action="store_true", help="rewrite the report of the stored study and stop"
     )
-    args = parser.parse_args(argv)
-    if args.report_only:
-        import optuna
 
-        name, storage = study_location(args.out, args.env)
-        db = Path(storage.removeprefix("sqlite:///"))
-        if not db.is_file():
-            parser.error(f"no stored study {db}")
-        study = optuna.load_study(study_name=name, storage=storage)
-        write_report(
-            study, Path(args.out), args.env, args.timesteps, args.evaluations, args.eval_episodes
-        )
+
+def _env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, sep, value = item.partition(":")
+        if not sep or not key:
+            raise ConfigError(f"--env-kwargs expects key:value pairs, got {item!r}")
+        try:
+            out[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ConfigError(f"--env-kwargs {key}: cannot parse {value!r}") from None
+    return out
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """Run ``releq tune`` with parsed arguments; the exit status (0).
+
+    Raises:
+        ConfigError: For a bad flag, an unknown id, a storage that cannot be opened or a
+            missing stored study (one line naming the input).
+    """
+    for flag, value in (
+        ("--trials", args.trials),
+        ("--timesteps", args.timesteps),
+        ("--evaluations", args.evaluations),
+        ("--eval-episodes", args.eval_episodes),
+        ("--n-envs", args.n_envs),
+        ("--n-workers", args.n_workers),
+    ):
+        if value < 1:
+            raise ConfigError(f"{flag} must be >= 1, got {value}")
+    if args.timeout is not None and not args.timeout > 0:
+        raise ConfigError(f"--timeout must be a positive number of seconds, got {args.timeout}")
+    import gymnasium as gym
+
+    import releq_gym  # noqa: F401 - registers the ids
+
+    if args.env not in gym.registry:
+        raise ConfigError(f"--env {args.env!r}: unknown environment id")
+    optuna = _import_optuna()
+    out = Path(args.out)
+    if args.report_only:
+        name, default = study_location(out, args.env)
+        name = args.study_name or name
+        if args.storage is None and not Path(default.removeprefix("sqlite:///")).is_file():
+            raise ConfigError(
+                f"--report-only: no stored study {default.removeprefix('sqlite:///')}"
+            )
+        storage = open_storage(args.storage or default)
+        try:
+            study = optuna.load_study(study_name=name, storage=storage)
+        except KeyError:
+            raise ConfigError(
+                f"--study-name {name!r}: no such study in {args.storage or default}"
+            ) from None
+        write_report(study, out, args.env, args.timesteps, args.evaluations, args.eval_episodes)
         return 0
     study = run_study(
         args.env,
         args.trials,
         args.timesteps,
-        args.out,
+        out,
         n_evaluations=args.evaluations,
         eval_episodes=args.eval_episodes,
         seed=args.seed,
         timeout=args.timeout,
+        env_kwargs=_env_kwargs(args.env_kwargs) or None,
+        n_envs=args.n_envs,
+        storage=args.storage,
+        study_name=args.study_name,
+        n_workers=args.n_workers,
     )
     complete = [t for t in study.trials if t.state.name == "COMPLETE"]
     if complete:
@@ -329,6 +558,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"best value {study.best_value:.4g} with {study.best_trial.user_attrs['hyperparams']}"
         )
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m experiments.tune --env ID --trials N --timesteps T --out DIR``; bad input ends
+    with exit status 2 and one line."""
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.tune", description="Optuna search for PPO (zoo style)."
+    )
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_from_args(args)
+    except ConfigError as error:
+        parser.error(str(error).splitlines()[0])
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""The two example systems of the paper (Examples 12 and 13) as :class:`MechanicalSystem` factories."""
+"""Example systems as :class:`MechanicalSystem` factories: the paper's planar body (Example 12) and
+satellite (Example 13), and a rigid body in an ideal fluid on SE(3) (the underwater vehicle)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .lie import SE2, SO3
+from .lie import SE2, SE3, SO3
 from .mechanics import MechanicalSystem
 from .validation import positive
 
@@ -51,7 +52,9 @@ def satellite(inertia: Sequence[float] = (1.0, 2.0, 3.0)) -> MechanicalSystem:
     """
     values = tuple(inertia) if isinstance(inertia, (list, tuple, np.ndarray)) else None
     if values is None or len(values) != 3:
-        raise ValueError(f"inertia must be a sequence (J1, J2, J3) of three numbers, got {inertia!r}")
+        raise ValueError(
+            f"inertia must be a sequence (J1, J2, J3) of three numbers, got {inertia!r}"
+        )
     J = [positive(f"inertia J{i + 1}", v) for i, v in enumerate(values)]
     if abs(J[0] - J[1]) <= 1e-9 * max(J[0], J[1]):
         raise ValueError(
@@ -60,3 +63,64 @@ def satellite(inertia: Sequence[float] = (1.0, 2.0, 3.0)) -> MechanicalSystem:
         )
     I = np.diag(J)
     return MechanicalSystem(SO3, I, np.eye(3)[:, :2], np.array([0.0, 0.0, 1.0]), name="satellite")
+
+
+def _triple(name: str, value: Sequence[float]) -> list[float]:
+    values = tuple(value) if isinstance(value, (list, tuple, np.ndarray)) else None
+    if values is None or len(values) != 3:
+        raise ValueError(f"{name} must be a sequence of three numbers, got {value!r}")
+    return [positive(f"{name}[{i}]", v) for i, v in enumerate(values)]
+
+
+#: Default principal moments of inertia ``(J1, J2, J3)`` of :func:`underwater_vehicle` (rigid
+#: body plus added inertia), a prolate body: small about its long (first) axis.
+UNDERWATER_INERTIA = (0.5, 1.5, 1.8)
+#: Default masses ``(m1, m2, m3)`` (rigid mass plus added mass along each body axis), prolate:
+#: the smallest along the long (first) axis.
+UNDERWATER_MASSES = (1.0, 2.0, 2.4)
+
+
+def underwater_vehicle(
+    inertia: Sequence[float] = UNDERWATER_INERTIA,
+    masses: Sequence[float] = UNDERWATER_MASSES,
+) -> MechanicalSystem:
+    """A rigid body submerged in an ideal fluid on SE(3) (Kirchhoff's equations), five thrusters.
+
+    Coordinates ``xi = (omega, v)`` (angular first, :class:`~releq_gym.lie.SE3`), inertia
+    ``I = diag(J1, J2, J3, m1, m2, m3)``: the ``J_i`` and ``m_i`` include the fluid's added inertia
+    and added mass (for a body with three planes of symmetry and its centre of buoyancy at the
+    centre of mass, gravity and buoyancy cancelled). With momenta ``Pi = J omega`` and
+    ``P = m v`` equation (2) is Kirchhoff's
+
+        ``Pi_dot = Pi x omega + P x v + tau``,   ``P_dot = P x omega + F``.
+
+    Inputs (body-fixed, ``f_i`` in the dual basis): torques about the three body axes
+    (``f_1, f_2, f_3 = e_1, e_2, e_3``) and forces along the second and third body axes
+    (``f_4 = e_5``, ``f_5 = e_6``); there is no surge thruster. The relative equilibrium is the
+    steady glide along the first body axis, ``xi_re = e_4 = (0, 0, 0, 1, 0, 0)``.
+
+    Physics: for a prolate body (``m1 < m2, m3``) the steady glide along the long axis is
+    unstable, as the satellite's spin about its intermediate axis is: the Munk moment
+    ``P x v`` turns the body broadside. Linearising at ``sigma xi_re`` gives the two pairs of
+    real eigenvalues ``+-sigma sqrt(m1 (m3 - m1) / (J2 m3))`` (pitch with heave) and
+    ``+-sigma sqrt(m1 (m2 - m1) / (J3 m2))`` (yaw with sway); the other two are zero.
+    Assumptions 1-5 hold for every positive parameter set: span{b_i} is everything but surge,
+    which ``A_re`` and ``ad_{xi_re}`` keep, and the surge component of ``<b_3 : b_4>`` is
+    ``-1/(J3 m1)`` (nonzero), so Assumption 2's rank condition holds.
+
+    Args:
+        inertia: ``(J1, J2, J3)``, positive.
+        masses: ``(m1, m2, m3)``, positive.
+
+    Raises:
+        ValueError: naming the parameter that is not a positive finite number.
+    """
+    J = _triple("inertia", inertia)
+    m = _triple("masses", masses)
+    I = np.diag(J + m)
+    F = np.zeros((6, 5))
+    F[0, 0] = F[1, 1] = F[2, 2] = 1.0
+    F[4, 3] = F[5, 4] = 1.0
+    xi_re = np.zeros(6)
+    xi_re[3] = 1.0
+    return MechanicalSystem(SE3, I, F, xi_re, name="underwater_vehicle")

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..lie import MatrixLieGroup
-from .assumptions import AssumptionReport, check_assumptions
+from .assumptions import AssumptionReport, SystemScale, check_assumptions, system_scale
 
 Array = np.ndarray
 
@@ -54,14 +54,28 @@ class MechanicalSystem:
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.group, type) and issubclass(self.group, MatrixLieGroup)):
+            raise TypeError(
+                f"group must be a group class of releq_gym.lie (e.g. SO3), got {self.group!r}"
+            )
         n = self.group.dim
-        inertia = np.array(self.inertia, dtype=float)
-        forces = np.array(self.forces, dtype=float)
-        xi_re = np.array(self.xi_re, dtype=float)
+        arrays = {}
+        for label, value in (
+            ("inertia", self.inertia),
+            ("forces", self.forces),
+            ("xi_re", self.xi_re),
+        ):
+            try:
+                arrays[label] = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{label} must be an array of numbers, got {value!r}") from None
+        inertia, forces, xi_re = arrays["inertia"], arrays["forces"], arrays["xi_re"]
         if forces.ndim == 1:
             forces = forces[:, None]
         if inertia.shape != (n, n):
-            raise ValueError(f"inertia must be ({n}, {n}) for {self.group.name}, got {inertia.shape}")
+            raise ValueError(
+                f"inertia must be ({n}, {n}) for {self.group.name}, got {inertia.shape}"
+            )
         if forces.ndim != 2 or forces.shape[0] != n or forces.shape[1] < 1:
             raise ValueError(f"forces must be ({n}, m) with m >= 1, got {forces.shape}")
         if xi_re.shape != (n,):
@@ -69,20 +83,26 @@ class MechanicalSystem:
         for label, value in (("inertia", inertia), ("forces", forces), ("xi_re", xi_re)):
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"{label} must be finite, got {value.tolist()}")
+        if not isinstance(self.tol, (int, float)) or not 0.0 < float(self.tol) < 1.0:
+            raise ValueError(f"tol must be a number in (0, 1), got {self.tol!r}")
         if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-12 * np.abs(inertia).max()):
             raise ValueError("inertia must be symmetric")
         if np.linalg.eigvalsh(inertia).min() <= 0:
             raise ValueError("inertia must be positive definite (all principal inertias > 0)")
+        if not np.any(forces):
+            raise ValueError("forces must not all be zero")
         if not np.any(xi_re):
             raise ValueError("xi_re must be nonzero")
         for label, value in (("inertia", inertia), ("forces", forces), ("xi_re", xi_re)):
             value.setflags(write=False)
             object.__setattr__(self, label, value)
         residual = self.relative_equilibrium_residual(xi_re)
-        if residual > self.tol:
+        threshold = self.scale.zero_tolerance(self.tol)
+        if residual > threshold:
             raise ValueError(
                 f"xi_re = {xi_re.tolist()} is not a relative equilibrium: "
-                f"|<xi_re : xi_re>| = {residual:.3e} > tol = {self.tol:g}"
+                f"|<xi_re : xi_re>| is {residual:.3e} of its scale K |xi_re|_I^2 "
+                f"> tol = {threshold:.1e}"
             )
 
     # ------------------------------------------------------------------ sizes and matrices
@@ -103,6 +123,11 @@ class MechanicalSystem:
                 value.setflags(write=False)
             self._cache[key] = value
         return self._cache[key]
+
+    @property
+    def scale(self) -> SystemScale:
+        """The frame-independent yardsticks the assumption checks use (kinetic-energy norm, ``K``)."""
+        return self._cached("scale", lambda: system_scale(self.group, self.inertia))
 
     @property
     def inertia_inv(self) -> Array:
@@ -160,13 +185,19 @@ class MechanicalSystem:
 
     # ------------------------------------------------------------------ relative equilibria
     def relative_equilibrium_residual(self, xi: Array) -> float:
-        """``|<xi : xi>| / |xi|^2``: zero iff ``t -> g0 exp(t xi)`` solves (1), (3) with ``u = 0``."""
+        """``|<xi : xi>|_I / (K |xi|_I^2)`` (kinetic-energy norm, scale ``K`` of
+        :class:`~releq_gym.mechanics.assumptions.SystemScale`): zero iff ``t -> g0 exp(t xi)``
+        solves (1), (3) with ``u = 0``; frame- and scale-independent."""
         xi = np.asarray(xi, dtype=float)
-        return float(np.linalg.norm(self.symmetric_product(xi, xi)) / max(xi @ xi, 1e-300))
+        sc = self.scale
+        denominator = sc.K * sc.norm(xi) ** 2
+        if denominator == 0.0:
+            return 0.0
+        return sc.norm(self.symmetric_product(xi, xi)) / denominator
 
     def is_relative_equilibrium(self, xi: Array) -> bool:
         """The test ``<xi : xi> = 0`` of Section II, to the system's tolerance."""
-        return self.relative_equilibrium_residual(xi) <= self.tol
+        return self.relative_equilibrium_residual(xi) <= self.scale.zero_tolerance(self.tol)
 
     @property
     def A_re(self) -> Array:
@@ -236,6 +267,30 @@ class MechanicalSystem:
     def require(self, *names: str) -> None:
         """Raise ``ValueError`` naming the first of ``names`` that fails (e.g. ``"assumption_2"``)."""
         self.assumptions().require(*names)
+
+    # ------------------------------------------------------------------ change of body frame
+    def in_body_frame(self, h: Array, name: str | None = None) -> MechanicalSystem:
+        """The same mechanical system written in the body frame moved by ``h`` (a group element).
+
+        With ``A = Ad_h``: ``xi' = A xi``, ``I' = A^-T I A^-1``, ``f' = A^-T f``,
+        ``xi_re' = A xi_re``; a trajectory ``(g, xi)`` of this system is the trajectory
+        ``(g h^-1, Ad_h xi)`` of the returned one under the same inputs ``u``. Every assumption check
+        gives the same verdict and residual in both frames (they are frame-independent).
+        """
+        G = self.group
+        h = G.check_element("h", h)
+        A = G.Ad(h)
+        A_inv = np.linalg.inv(A)
+        inertia = A_inv.T @ self.inertia @ A_inv
+        inertia = 0.5 * (inertia + inertia.T)
+        return MechanicalSystem(
+            G,
+            inertia,
+            A_inv.T @ self.forces,
+            A @ self.xi_re,
+            name=name or f"{self.name} (body frame moved)",
+            tol=self.tol,
+        )
 
     def __repr__(self) -> str:
         return (

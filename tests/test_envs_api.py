@@ -40,10 +40,13 @@ def test_gymnasium_and_sb3_check_env_without_warnings(env_id):
 @pytest.mark.parametrize("env_id", IDS)
 def test_registration_spec(env_id):
     spec = gym.spec(env_id)
-    assert spec.max_episode_steps == 2048 == episode_steps()
+    # the registry has no step limit (the env owns it: tests/test_time_limit.py); the made env's
+    # spec carries it
+    assert spec.max_episode_steps is None
     assert spec.reward_threshold is not None
     assert spec.vector_entry_point is not None
     env = gym.make(env_id)
+    assert env.spec.max_episode_steps == 2048 == episode_steps() == releq_gym.DEFAULT_EPISODE_STEPS
     assert isinstance(env.unwrapped, (PlanarBodyEnv, SatelliteEnv))
     assert env.unwrapped.max_episode_steps == 2048
     assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (8,)
@@ -96,13 +99,15 @@ def test_time_limit_when_changing_steps_per_period():
     short.reset(seed=0)
     flags = [short.step(np.zeros(2, np.float32))[3] for _ in range(10)]
     assert flags == [False] * 9 + [True]
-    # vector entry point: make_vec passes the registered 2048; the limit is the smaller one
+    # vector entry point: the same limit as the single env, round(duration / dt)
     venv = gym.make_vec("ReleqPlanarBody-v0", num_envs=2, vectorization_mode="vector_entry_point",
                         steps_per_period=128)  # fmt: skip
-    assert venv.unwrapped.max_episode_steps == 2048
+    assert venv.unwrapped.max_episode_steps == 4096 == venv.spec.max_episode_steps
     venv = gym.make_vec("ReleqPlanarBody-v0", num_envs=2, vectorization_mode="vector_entry_point",
                         steps_per_period=128, max_episode_steps=None)  # fmt: skip
     assert venv.unwrapped.max_episode_steps == 4096
+    # without max_episode_steps the single env's limit follows steps_per_period too
+    assert gym.make("ReleqPlanarBody-v0", steps_per_period=128).spec.max_episode_steps == 4096
 
 
 @pytest.mark.parametrize("env_id", IDS)

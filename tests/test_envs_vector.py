@@ -175,5 +175,5 @@ def test_vector_time_limit_from_make_vec():
     flags = [vec.step(zero)[3].tolist() for _ in range(6)]
     assert flags == [[False, False]] * 4 + [[True, True], [False, False]]  # then NEXT_STEP reset
     default = gym.make_vec("ReleqSatellite-v0", num_envs=2, vectorization_mode="vector_entry_point")
-    registered = gym.spec("ReleqSatellite-v0").max_episode_steps
-    assert default.unwrapped.max_episode_steps == 2048 == registered
+    single = gym.make("ReleqSatellite-v0")
+    assert default.unwrapped.max_episode_steps == 2048 == single.spec.max_episode_steps

@@ -1,15 +1,39 @@
-"""Read-only task attributes shared by the single and the vector environments."""
+"""Read-only task attributes shared by the single and the vector environments, and their ``spec``."""
 
 from __future__ import annotations
 
+import dataclasses
+
+from gymnasium.envs.registration import EnvSpec
+
 from ..mechanics import MechanicalSystem
-from .task import TaskConfig
+from .config import TaskConfig
+from .layout import OBSERVATION_LAYOUT
 
 
 class TaskAttributes:
-    """The documented read-only attributes; the owner sets ``self._config`` (a :class:`TaskConfig`)."""
+    """The documented read-only attributes; the owner sets ``self._config`` (a :class:`TaskConfig`).
+
+    ``spec``: Gymnasium's ``make``/``make_vec`` assign the environment's ``EnvSpec``; the stored
+    copy carries the environment's own time limit as ``max_episode_steps`` (the registry entries
+    have none, because the limit follows from ``duration`` and ``steps_per_period``), so
+    ``env.spec.max_episode_steps`` and ``TimeAwareObservation`` see the true episode length.
+    """
 
     _config: TaskConfig
+    _spec: EnvSpec | None = None
+
+    @property  # type: ignore[override]
+    def spec(self) -> EnvSpec | None:
+        """The ``EnvSpec`` from ``gym.make``, with ``max_episode_steps`` = the episode length."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        limit = self._config.time_limit
+        if value is not None and value.max_episode_steps != limit:
+            value = dataclasses.replace(value, max_episode_steps=limit)
+        self._spec = value
 
     @property
     def system(self) -> MechanicalSystem:
@@ -28,13 +52,12 @@ class TaskAttributes:
 
     @property
     def duration(self) -> float:
-        """Episode duration in time units."""
+        """Episode duration in time units (the ``duration`` keyword)."""
         return self._config.duration
 
     @property
     def max_episode_steps(self) -> int:
-        """The environment's own time limit in steps: ``round(duration / dt)`` (the vector env
-        also caps it at its ``max_episode_steps`` argument)."""
+        """The time limit in steps: the ``max_episode_steps`` keyword, else ``round(duration / dt)``."""
         return self._config.time_limit
 
     @property
@@ -56,6 +79,11 @@ class TaskAttributes:
     def xi_limit(self) -> float:
         """Divergence bound on each velocity component (termination beyond it)."""
         return self._config.xi_limit
+
+    @property
+    def observation_layout(self) -> dict[str, slice]:
+        """Where ``xi``, ``target``, ``phase`` and ``pose`` sit in an observation (a copy)."""
+        return dict(OBSERVATION_LAYOUT)
 
     @property
     def config(self) -> TaskConfig:

@@ -4,10 +4,16 @@ Subclasses (:class:`~releq_gym.envs.planar_body.PlanarBodyEnv`,
 :class:`~releq_gym.envs.satellite.SatelliteEnv`) only choose the system, the default force bound,
 the pose-error bounds and the renderer. Each step is one call of the compiled task kernel on a
 batch of one plus a handful of Python operations (no small NumPy calls on the hot path).
+
+Lifecycle: ``step`` before the first ``reset``, and ``step`` after an episode ended
+(``terminated`` or ``truncated``) without a ``reset``, raise ``RuntimeError`` (an ended episode
+is never continued, so its termination charge is never paid twice). A ``reset`` whose
+``options`` are rejected raises before seeding or drawing: the generator is untouched.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -16,31 +22,40 @@ from gymnasium import spaces
 
 from ..mechanics import MechanicalSystem
 from .attributes import TaskAttributes
-from .task import (
-    COL_REWARD,
-    COL_TERMINATED,
-    COL_TRUNCATED,
-    OBS_DIM,
-    STATE_WIDTH,
-    TaskConfig,
-    info_from_row,
-    task_reset,
-    task_step,
-)
+from .config import TaskConfig
+from .info import row_info
+from .layout import COL_REWARD, COL_TERMINATED, COL_TRUNCATED, OBS_DIM, STATE_WIDTH
+from .task_kernels import task_reset, task_step
 
-RENDER_FPS = 30
+#: Video playback speed: simulated time units per second of video (``render_fps = SPEED / dt``).
+PLAYBACK_SPEED = 1.0
+
+
+def render_fps(steps_per_period: int) -> float:
+    """Frames per second at which one second of video shows :data:`PLAYBACK_SPEED` time units:
+    one frame per control step of ``dt = 2 pi / steps_per_period``, so ``PLAYBACK_SPEED / dt``
+    (10.19 at the default 64 steps per period: real time)."""
+    return PLAYBACK_SPEED * steps_per_period / (2.0 * math.pi)
 
 
 class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
-    """Base class of the releq_gym environments (see the subclasses for the full documentation)."""
+    """Base class of the releq_gym environments (see the subclasses for the full documentation).
 
-    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}
+    ``metadata["render_fps"]`` is set per instance by :func:`render_fps` (real time: one second of
+    video is one simulated time unit); the class value is that of the default ``dt``.
+    """
+
+    metadata: dict[str, Any] = {
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": render_fps(64),
+    }
 
     def __init__(
         self,
         system: MechanicalSystem,
         *,
         render_mode: str | None = None,
+        parameters: str = "the system's parameters",
         **task_kwargs: Any,
     ) -> None:
         # the task keywords (steps_per_period, duration, max_force, ...) are TaskConfig's,
@@ -50,7 +65,11 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
                 f"got {render_mode!r}"
             )
-        self._config = TaskConfig(system, **task_kwargs)
+        self._config = TaskConfig(system, parameters=parameters, **task_kwargs)
+        self.metadata = {
+            **type(self).metadata,
+            "render_fps": render_fps(self._config.steps_per_period),
+        }
         self.render_mode = render_mode
         low, high = self._config.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -62,6 +81,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         self._action = np.zeros((1, system.m))
         self._active = np.ones(1, dtype=np.bool_)
         self._info: dict[str, Any] | None = None
+        self._done = False
         self._renderer: Any = None
 
     # ------------------------------------------------------------------ scripted controllers
@@ -72,18 +92,20 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         """
         if self._info is None:
             raise RuntimeError("call reset() before controller_state()")
-        return info_from_row(self._state[0], self._config.dt)[0]
+        return row_info(self._state[0], self._config.dt)[0]
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
         c = self._config
-        c.sample_reset(self.np_random, options, self._state[0])
+        parsed = c.reset_options(options)  # raises before seeding or drawing
+        super().reset(seed=seed)
+        c.sample_reset(self.np_random, parsed, self._state[0])
         task_reset(c.code, c.params, self._state, self._obs, self._active)
-        info, _ = info_from_row(self._state[0], c.dt)
+        info, _ = row_info(self._state[0], c.dt)
         self._info = info
+        self._done = False
         if self.render_mode is not None:
             self._render_reset(info)
             if self.render_mode == "human":
@@ -91,6 +113,12 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         return self._obs[0].copy(), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._done or self._info is None:
+            raise RuntimeError(
+                "step() after the episode ended (terminated or truncated): call reset() first"
+                if self._done
+                else "call reset() before step()"
+            )
         buffer = self._action
         if type(action) is not np.ndarray or action.shape != buffer.shape[1:]:
             action = self._coerce_action(action)
@@ -101,19 +129,16 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
             >= 0
         ):
             raise ValueError(f"action must be finite, got {action!r}")
-        info, v = info_from_row(self._state[0], c.dt)
+        info, v = row_info(self._state[0], c.dt)
         self._info = info
+        terminated = v[COL_TERMINATED] != 0.0
+        truncated = v[COL_TRUNCATED] != 0.0
+        self._done = terminated or truncated
         if self._renderer is not None:
             self._renderer.record(info["g"])
             if self.render_mode == "human":
                 self.render()
-        return (
-            self._obs[0].copy(),
-            v[COL_REWARD],
-            v[COL_TERMINATED] != 0.0,
-            v[COL_TRUNCATED] != 0.0,
-            info,
-        )
+        return self._obs[0].copy(), v[COL_REWARD], terminated, truncated, info
 
     def _coerce_action(self, action: Any) -> np.ndarray:
         try:
@@ -133,7 +158,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
             self._renderer = self._make_renderer()
         self._renderer.reset(info["g"], info["g_ref"])
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
@@ -142,7 +167,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
                 'render_mode="rgb_array")'
             )
             return None
-        info = self._info if self._info is not None else info_from_row(self._state[0], self.dt)[0]
+        info = self._info if self._info is not None else row_info(self._state[0], self.dt)[0]
         if self._renderer is None:
             self._render_reset(info)
         return self._renderer.render(info["g"], info["g_ref"], info["t"])

@@ -7,14 +7,14 @@ from typing import Any
 
 from ..systems import planar_body
 from .base import ReleqEnv
-from .rendering import PlanarRenderer
-from .task import (
+from .config import (
     DEFAULT_DURATION,
     DEFAULT_SPEED_RANGE,
     DEFAULT_STEPS_PER_PERIOD,
     DEFAULT_SUBSTEPS,
     DEFAULT_XI_LIMIT,
 )
+from .rendering import PlanarRenderer
 from .vector import ReleqVectorEnv
 
 DEFAULT_MAX_FORCE = 0.5
@@ -131,13 +131,18 @@ class PlanarBodyEnv(ReleqEnv):
 
     ## Episode End
 
-    * Truncation: at `round(duration / dt)` steps (default `64 pi` time units = 2048 steps, the
-      registered `max_episode_steps`). When changing `steps_per_period` or `duration` through
-      `gym.make`, pass `max_episode_steps=releq_gym.envs.episode_steps(duration, steps_per_period)`
-      (or `-1`), because Gymnasium's `TimeLimit` uses the registered step count otherwise and
-      ends the episode at the earlier of the two.
+    * Truncation: after `max_episode_steps` steps if that keyword is given (also as
+      `gym.make(id, max_episode_steps=K)`), else after `round(duration / dt)` steps (default
+      `64 pi` time units = 2048 steps). The environment truncates by itself (also unwrapped) and
+      `env.spec.max_episode_steps` is this number, so `gym.make(id, duration=D)` runs the whole
+      `D` and `TimeAwareObservation` sees the true length; `releq_gym.envs.episode_steps(duration,
+      steps_per_period)` computes it.
     * Termination: only on divergence, a non-finite state or `|xi_i| > xi_limit` for some `i`
-      (`info["diverged"] = True`), with the termination charge of the Rewards section.
+      (`info["diverged"] = True`), with the termination charge of the Rewards section. A
+      non-finite component is observed at the edge of its box, never as zero.
+    * `step()` after `terminated` or `truncated` without `reset()`, and `step()` before the first
+      `reset()`, raise `RuntimeError`: an ended episode never continues (its termination charge is
+      paid once).
 
     `info` always holds `g` (3x3), `xi`, `g_ref`, `t`, `speed`, `target_speed`, `force` (the
     applied `u`), `transverse_velocity` (`|xi - speed xi_re|`), `pose_error` (unclipped), the four
@@ -162,14 +167,30 @@ class PlanarBodyEnv(ReleqEnv):
       the defaults), which the offset cannot reach before `|xi_i| > xi_limit` terminates the
       episode (`|d/dt offset| <= sqrt(2) xi_limit`), so that component is never clipped; a
       number sets a smaller box, in which the offset is clipped.
+    * `max_episode_steps=None`: the time limit in steps (`None`: `round(duration / dt)`).
+
+    Limits (a `ValueError` names the argument and gives the reason): `steps_per_period` at most
+    `10**6`, `substeps` at most 1000, `perturbation` in `[0, xi_limit]`; one RKMK4 substep
+    `dt / substeps` times `sqrt(3) xi_limit + dt max_force |B|` at most 1 (the integrator resolves
+    the motion; rejects an absurd `max_force` such as `1e308`); the condition numbers of the
+    inertia and of the basis `[b_1 b_2 xi_re]` at most `1e12`; an episode at most `10**7` steps
+    and `10**8` integrator substeps (see `releq_gym.envs.config`).
 
     The unwrapped environment exposes read-only `system`, `dt`, `max_force`, `duration`,
-    `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`.
+    `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`,
+    `observation_layout`.
+
+    ## Rendering
+
+    `render_mode="rgb_array"` returns a 400 x 400 RGB frame per call, `"human"` draws in a
+    matplotlib window (nothing on a headless machine). `metadata["render_fps"]` is
+    `1 / dt = steps_per_period / (2 pi)` (10.19 at the default): one frame per control step, so a
+    video recorded with `gymnasium.wrappers.RecordVideo` plays in real time, one second of video
+    per simulated time unit (`releq_gym.envs.base.PLAYBACK_SPEED`).
 
     ## Version History
 
-    * v0: Initial version. (Before the first release, 2026-12-13: the terminating step charges the
-      rest of the episode, see Rewards; the earlier reward let an agent end its cost by diverging.)
+    * v0: Initial version.
     """
 
     def __init__(
@@ -189,11 +210,14 @@ class PlanarBodyEnv(ReleqEnv):
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
         offset_limit: float | None = DEFAULT_OFFSET_LIMIT,
+        max_episode_steps: int | None = None,
     ) -> None:
         self._arm = arm
         super().__init__(
             planar_body(mass, inertia, arm),
             render_mode=render_mode,
+            max_episode_steps=max_episode_steps,
+            parameters="mass, inertia, arm",
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,
@@ -240,6 +264,7 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
             num_envs,
             max_episode_steps=max_episode_steps,
             render_mode=render_mode,
+            parameters="mass, inertia, arm",
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,

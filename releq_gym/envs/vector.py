@@ -5,17 +5,18 @@ Gymnasium 1.x vector API, as :class:`gymnasium.envs.classic_control.cartpole.Car
 * ``metadata["autoreset_mode"] = AutoresetMode.NEXT_STEP``: a sub-environment that ended at step
   ``k`` is reset by the call ``k + 1``, whose action for it is ignored; that call returns its
   reset observation, reward 0 and both flags ``False``.
-* Its own time-limit truncation: ``gym.make_vec`` adds no ``TimeLimit`` in the
-  ``"vector_entry_point"`` mode and passes ``max_episode_steps`` to the constructor; the limit is
-  ``min(round(duration / dt), max_episode_steps)``, the same as the single environment under
-  ``gym.make``'s ``TimeLimit``.
+* Its own time-limit truncation, the same as the single environment's: the ``max_episode_steps``
+  keyword (``gym.make_vec`` passes it to the constructor) or else ``round(duration / dt)``.
 * Seeding as :class:`gymnasium.vector.SyncVectorEnv`: one generator per sub-environment,
   ``reset(seed=s)`` seeds sub-environment ``i`` with ``s + i`` (a list gives one seed each);
   ``seed=None`` keeps the generators (creating fresh ones the first time).
 * ``reset(options={"reset_mask": mask})`` resets only the sub-environments where ``mask`` is
   True (other options are passed to each of them, as the single environment's ``reset``).
 * ``info`` holds batched arrays (leading axis ``N``) under the single environment's keys, plus
-  the ``"_key"`` boolean masks of ``SyncVectorEnv``.
+  the ``"_key"`` boolean masks of ``SyncVectorEnv``; :meth:`ReleqVectorEnv.info_dicts` gives the
+  same content as one single-environment dict per sub-environment (for SB3).
+* ``step`` before the first ``reset`` raises ``RuntimeError``; a ``reset`` with rejected
+  ``options`` raises before seeding or drawing.
 
 For the same seeds and actions every sub-environment reproduces the single environment exactly
 (same kernel, same random draws).
@@ -32,19 +33,15 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..mechanics import MechanicalSystem
+from ..validation import positive_int
 from .attributes import TaskAttributes
-from .task import (
-    COL_REWARD,
-    COL_TERMINATED,
-    COL_TRUNCATED,
-    INFO_KEYS,
-    OBS_DIM,
-    STATE_WIDTH,
-    TaskConfig,
-    info_from_state,
-    task_reset,
-    task_step,
-)
+from .config import TaskConfig
+from .info import batched_info, row_infos
+from .layout import COL_REWARD, COL_TERMINATED, COL_TRUNCATED, INFO_KEYS, OBS_DIM, STATE_WIDTH
+from .task_kernels import task_reset, task_step
+
+#: The largest batch (the state alone takes 304 bytes per sub-environment).
+MAX_NUM_ENVS = 10**7
 
 
 class ReleqVectorEnv(TaskAttributes, VectorEnv):
@@ -59,23 +56,21 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
+        parameters: str = "the system's parameters",
         **task_kwargs: Any,
     ) -> None:
         # the task keywords (steps_per_period, duration, max_force, ...) are TaskConfig's,
         # validated and documented there and in the subclasses' signatures
-        if (
-            isinstance(num_envs, bool)
-            or not isinstance(num_envs, (int, np.integer))
-            or num_envs < 1
-        ):
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        num_envs = positive_int("num_envs", num_envs, MAX_NUM_ENVS)
         if render_mode is not None:
             raise ValueError(
                 "the native vector environment does not render; render a single environment "
                 "(gym.make(id, render_mode=...)) instead"
             )
         self.render_mode = None
-        self._config = TaskConfig(system, max_episode_steps=max_episode_steps, **task_kwargs)
+        self._config = TaskConfig(
+            system, max_episode_steps=max_episode_steps, parameters=parameters, **task_kwargs
+        )
         self.num_envs = int(num_envs)
         n = self.num_envs
         low, high = self._config.observation_bounds()
@@ -103,7 +98,16 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         """The latest full state of every sub-environment as batched ``info`` arrays (copies)."""
         if not self._was_reset:
             raise RuntimeError("call reset() before controller_state()")
-        return info_from_state(self._state, self._config.dt)
+        return batched_info(self._state, self._config.dt)
+
+    def info_dicts(
+        self, indices: list[int] | None = None, keys: Any = None
+    ) -> list[dict[str, Any]]:
+        """The latest ``info`` of each sub-environment in ``indices`` (default: all) as one
+        single-environment dict each (``keys`` restricts the keys), built from the state directly."""
+        if not self._was_reset:
+            raise RuntimeError("call reset() before info_dicts()")
+        return row_infos(self._state, self._config.dt, indices, keys)
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -114,13 +118,23 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             seeds: list[int | None] = [None] * n
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
-            super().reset(seed=int(seed))
-        else:
+        elif isinstance(seed, (list, tuple)):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(
                     f"seed as a list must have num_envs = {n} entries, got {len(seeds)}"
                 )
+            for s in seeds:
+                if s is not None and (
+                    isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0
+                ):
+                    raise TypeError(
+                        f"seed: each entry must be a non-negative int or None, got {s!r}"
+                    )
+        else:
+            raise TypeError(f"seed must be None, an int or a list of num_envs ints, got {seed!r}")
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"options must be a dict or None, got {options!r}")
         options = dict(options) if options else {}
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -134,12 +148,14 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 raise ValueError("options['reset_mask'] must contain at least one True value")
             if not self._was_reset and not mask.all():
                 raise ValueError("the first reset must reset every sub-environment")
-        sub_options = options or None
         c = self._config
+        parsed = c.reset_options(options or None)  # raises before seeding or drawing
+        if isinstance(seed, (int, np.integer)):
+            super().reset(seed=int(seed))
         for i in np.flatnonzero(mask).tolist():
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-            c.sample_reset(self._rngs[i], sub_options, self._state[i])
+            c.sample_reset(self._rngs[i], parsed, self._state[i])
         task_reset(c.code, c.params, self._state, self._obs, mask)
         self._autoreset[mask] = False
         self._was_reset = True
@@ -148,6 +164,8 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._was_reset:
+            raise RuntimeError("call reset() before step()")
         buffer = self._actions
         if type(actions) is not np.ndarray or actions.shape != buffer.shape:
             actions = self._coerce_actions(actions)
@@ -162,8 +180,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
             )
         if resetting:
+            defaults = c.default_options
             for i in np.flatnonzero(auto).tolist():
-                c.sample_reset(self._rngs[i], None, self._state[i])
+                c.sample_reset(self._rngs[i], defaults, self._state[i])
             task_reset(c.code, c.params, self._state, self._obs, auto)
         state = self._state
         terminated = state[:, COL_TERMINATED] != 0.0
@@ -188,7 +207,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         return a
 
     def _info(self, mask: np.ndarray) -> dict[str, Any]:
-        info: dict[str, Any] = info_from_state(self._state, self._config.dt)
+        info: dict[str, Any] = batched_info(self._state, self._config.dt)
         for key in INFO_KEYS:
             info["_" + key] = mask
         return info

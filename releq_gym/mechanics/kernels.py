@@ -2,9 +2,10 @@
 
 Arrays are batch-major ``g: (N, 3, 3)``, ``xi: (N, 3)``, ``Fu: (N, 3)`` (the force ``F u`` in the
 dual basis) and are updated in place, so that one kernel serves a batch of 8192 environments and a
-single environment (``N = 1``) alike. The system enters through ``I``, ``I^{-1}`` and a group code
-(:data:`GROUP_CODES`) that selects the group's closed forms (bracket, exp, Ad), written out per
-group because a generic structure-constant loop costs about three times as much.
+single environment (``N = 1``) alike. The system enters through ``I``, ``I^{-1}`` and the group's
+``kernel_code`` (:attr:`releq_gym.lie.MatrixLieGroup.kernel_code`), which selects the group's
+closed forms (bracket, exp, Ad), written out per group because a generic structure-constant loop
+costs about three times as much. Supported: SO(3) (code 0) and SE(2) (code 1).
 """
 
 from __future__ import annotations
@@ -14,97 +15,13 @@ import math
 import numba as nb
 import numpy as np
 
-from ..lie import SE2, SO3, MatrixLieGroup
+from ..lie import SE2, SO3
 from .system import MechanicalSystem
 
-GROUP_CODES: dict[type[MatrixLieGroup], int] = {SO3: 0, SE2: 1}
-_SMALL = 1e-4
+#: The groups whose closed forms the kernels contain, by ``group.kernel_code``.
+SUPPORTED_GROUPS = {SO3.kernel_code: SO3, SE2.kernel_code: SE2}
 _TWELFTH = 1.0 / 12.0
 _JIT = dict(cache=True, fastmath=False, nogil=True)
-
-
-@nb.njit(**_JIT)
-def bracket(code, a, b, out):
-    """``out = [a, b]``."""
-    if code == 0:
-        out[0] = a[1] * b[2] - a[2] * b[1]
-        out[1] = a[2] * b[0] - a[0] * b[2]
-        out[2] = a[0] * b[1] - a[1] * b[0]
-    else:
-        out[0] = 0.0
-        out[1] = a[2] * b[0] - a[0] * b[2]
-        out[2] = a[0] * b[1] - a[1] * b[0]
-
-
-@nb.njit(**_JIT)
-def exp_into(code, w, E):
-    """``E = exp(w)`` in closed form (Rodrigues for SO(3); SE(2) as in :class:`SE2`)."""
-    if code == 0:
-        t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
-        if t2 < _SMALL * _SMALL:
-            a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
-            b = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
-        else:
-            t = math.sqrt(t2)
-            a = math.sin(t) / t
-            b = (1.0 - math.cos(t)) / t2
-        x, y, z = w[0], w[1], w[2]
-        E[0, 0] = 1.0 - b * (y * y + z * z)
-        E[0, 1] = -a * z + b * x * y
-        E[0, 2] = a * y + b * x * z
-        E[1, 0] = a * z + b * x * y
-        E[1, 1] = 1.0 - b * (x * x + z * z)
-        E[1, 2] = -a * x + b * y * z
-        E[2, 0] = -a * y + b * x * z
-        E[2, 1] = a * x + b * y * z
-        E[2, 2] = 1.0 - b * (x * x + y * y)
-    else:
-        t = w[0]
-        if abs(t) < _SMALL:
-            t2 = t * t
-            s = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
-            c = t / 2.0 - t * t2 / 24.0 + t * t2 * t2 / 720.0
-        else:
-            s = math.sin(t) / t
-            c = (1.0 - math.cos(t)) / t
-        ct, st = math.cos(t), math.sin(t)
-        E[0, 0] = ct
-        E[0, 1] = -st
-        E[0, 2] = s * w[1] - c * w[2]
-        E[1, 0] = st
-        E[1, 1] = ct
-        E[1, 2] = c * w[1] + s * w[2]
-        E[2, 0] = 0.0
-        E[2, 1] = 0.0
-        E[2, 2] = 1.0
-
-
-@nb.njit(**_JIT)
-def Ad_T_into(code, E, lam, out):
-    """``out = Ad_E^T lam`` (= ``Ad*_{E} lam`` in the dual basis)."""
-    if code == 0:
-        for i in range(3):
-            out[i] = E[0, i] * lam[0] + E[1, i] * lam[1] + E[2, i] * lam[2]
-    else:
-        c, s, p1, p2 = E[0, 0], E[1, 0], E[0, 2], E[1, 2]
-        out[0] = lam[0] + p2 * lam[1] - p1 * lam[2]
-        out[1] = c * lam[1] + s * lam[2]
-        out[2] = -s * lam[1] + c * lam[2]
-
-
-@nb.njit(**_JIT)
-def Ad_inv_T_into(code, E, f, out):
-    """``out = Ad_{E^-1}^T f``."""
-    if code == 0:
-        for i in range(3):
-            out[i] = E[i, 0] * f[0] + E[i, 1] * f[1] + E[i, 2] * f[2]
-    else:
-        c, s, p1, p2 = E[0, 0], E[1, 0], E[0, 2], E[1, 2]
-        q1 = -(c * p1 + s * p2)
-        q2 = s * p1 - c * p2
-        out[0] = f[0] + q2 * f[1] - q1 * f[2]
-        out[1] = c * f[1] - s * f[2]
-        out[2] = s * f[1] + c * f[2]
 
 
 # Below this squared angle the exponential's coefficients come from their Taylor polynomials in
@@ -140,13 +57,20 @@ def _sinc_coefficients(t2):
 
 @nb.njit(**_JIT, inline="always")
 def _exp_t(code, w0, w1, w2):
-    """exp as a 9-tuple (row-major); scalar twin of :func:`exp_into` (kept in registers)."""
+    """exp as a 9-tuple (row-major), closed form (Rodrigues for SO(3); SE(2) as in ``SE2.exp``);
+    kept in registers."""
     if code == 0:
         a, b = _sinc_coefficients(w0 * w0 + w1 * w1 + w2 * w2)
         return (
-            1.0 - b * (w1 * w1 + w2 * w2), -a * w2 + b * w0 * w1, a * w1 + b * w0 * w2,
-            a * w2 + b * w0 * w1, 1.0 - b * (w0 * w0 + w2 * w2), -a * w0 + b * w1 * w2,
-            -a * w1 + b * w0 * w2, a * w0 + b * w1 * w2, 1.0 - b * (w0 * w0 + w1 * w1),
+            1.0 - b * (w1 * w1 + w2 * w2),
+            -a * w2 + b * w0 * w1,
+            a * w1 + b * w0 * w2,
+            a * w2 + b * w0 * w1,
+            1.0 - b * (w0 * w0 + w2 * w2),
+            -a * w0 + b * w1 * w2,
+            -a * w1 + b * w0 * w2,
+            a * w0 + b * w1 * w2,
+            1.0 - b * (w0 * w0 + w1 * w1),
         )
     t2 = w0 * w0
     if t2 < _SERIES_T2:
@@ -213,19 +137,13 @@ def _stage(code, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
     return k0, k1, k2, j0, j1, j2
 
 
-@nb.njit(**_JIT)
-def step_one(code, I, Iinv, g, xi, Fu, h, substeps):
-    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size h.
-
-    ``code`` selects the group (:data:`GROUP_CODES`); the body is :func:`step_body`.
-    """
-    step_body(code, I, Iinv, g, xi, Fu, h, substeps)
-
-
 @nb.njit(**_JIT, inline="always")
 def step_body(code, I, Iinv, g, xi, Fu, h, substeps):
-    """The body of :func:`step_one`, inlined by kernels that loop over a batch
-    (:func:`rkmk4_batch`, the environments' task kernel) so that no per-environment call remains."""
+    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size h.
+
+    ``code`` is ``system.group.kernel_code``. Inlined by the kernels that loop over a batch
+    (:func:`rkmk4_batch`, the environments' task kernel), so that no per-environment call remains
+    (a call would cost about 100 ns)."""
     f0, f1, f2 = Fu[0], Fu[1], Fu[2]
     for _ in range(substeps):
         v0, v1, v2 = xi[0], xi[1], xi[2]
@@ -286,11 +204,13 @@ def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
 
 
 def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray]:
-    """``(group code, I, I^{-1})`` for :func:`rkmk4_batch`."""
-    if system.group not in GROUP_CODES or system.n != 3:
+    """``(group.kernel_code, I, I^{-1})`` for :func:`rkmk4_batch` (``I^{-1}`` from the system's
+    cache)."""
+    code = getattr(system.group, "kernel_code", None)
+    if SUPPORTED_GROUPS.get(code) is not system.group:
         raise ValueError(f"compiled kernels support SO(3) and SE(2), not {system.group.name}")
     return (
-        GROUP_CODES[system.group],
+        int(code),
         np.ascontiguousarray(system.inertia, dtype=float),
         np.ascontiguousarray(system.inertia_inv, dtype=float),
     )

@@ -1,0 +1,371 @@
+"""The task settings: defaults, their validation and documented limits, reset options, reset draws.
+
+:class:`TaskConfig` validates the environment keywords once (names in every error, the reason for
+every bound) and packs them for the compiled kernels; the single and the vector environment share
+it. Argument checks come from :mod:`releq_gym.validation`.
+
+Limits (rejected with a ``ValueError`` that names the argument and says why):
+
+* ``steps_per_period`` in ``[1, 10**6]``, ``substeps`` in ``[1, 1000]``.
+* Integrator resolution: one RKMK4 substep ``h = dt / substeps`` times the largest velocity the
+  state can reach within a control step, ``sqrt(3) xi_limit`` (the box) plus one step of full force
+  ``dt max_force |B|_2``, must not exceed :data:`MAX_SUBSTEP_ANGLE` = 1 (radian-like units): the
+  step is then resolved by a fourth-order method. At the defaults it is 0.43 (planar body) and 0.43
+  (satellite). An absurd ``max_force`` (``1e308``) or a coarse ``steps_per_period`` fails here.
+* Conditioning: ``cond(I)`` and ``cond([b_1 b_2 xi_re])`` at most :data:`MAX_CONDITION` = 1e12:
+  the integrator works with momenta ``I xi`` and the speed is read through the inverse basis; past
+  that, double precision keeps no correct digit (``mass=1e30`` gives NaN on the first step).
+* Episode length: ``round(duration / dt)`` (or ``max_episode_steps``) at most
+  :data:`MAX_EPISODE_STEPS` = 10**7 steps, and steps times ``substeps`` at most
+  :data:`MAX_EPISODE_SUBSTEPS` = 10**8 integrator substeps (about a minute of one core), so that no
+  episode can run for days.
+* ``perturbation`` in ``[0, xi_limit]``: a perturbed initial velocity must start inside the box.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..mechanics import MechanicalSystem
+from ..mechanics.kernels import kernel_arrays
+from ..validation import (
+    ArgumentTypeError,
+    finite,
+    finite_array,
+    in_range,
+    nonnegative,
+    positive,
+    positive_int,
+)
+from .layout import (
+    COL_G,
+    COL_G_REF,
+    COL_TARGET,
+    COL_XI,
+    P_DT,
+    P_FORCES,
+    P_MAX_FORCE,
+    P_MAX_STEPS,
+    P_POSE_LIMIT,
+    P_SPEED_ROW,
+    P_SUBSTEPS,
+    P_WEIGHTS,
+    P_XI_LIMIT,
+    P_XI_RE,
+    PARAM_WIDTH,
+)
+
+__all__ = [
+    "ACCURATE_SUBSTEPS",
+    "DEFAULT_DURATION",
+    "DEFAULT_REWARD_WEIGHTS",
+    "DEFAULT_SPEED_RANGE",
+    "DEFAULT_STEPS_PER_PERIOD",
+    "DEFAULT_SUBSTEPS",
+    "DEFAULT_XI_LIMIT",
+    "MAX_CONDITION",
+    "MAX_EPISODE_STEPS",
+    "MAX_EPISODE_SUBSTEPS",
+    "MAX_SUBSTEP_ANGLE",
+    "RESET_OPTIONS",
+    "ResetOptions",
+    "TaskConfig",
+    "episode_steps",
+    "speed_range",
+]
+
+DEFAULT_REWARD_WEIGHTS = {"speed": 100.0, "transverse": 1.0, "pose": 1.0, "force": 0.1}
+DEFAULT_STEPS_PER_PERIOD = 64
+DEFAULT_SUBSTEPS = 2
+ACCURATE_SUBSTEPS = 4
+DEFAULT_DURATION = 64.0 * math.pi
+DEFAULT_SPEED_RANGE = (0.2, 0.4)
+DEFAULT_XI_LIMIT = 5.0
+
+MAX_STEPS_PER_PERIOD = 10**6
+MAX_SUBSTEPS = 1000
+MAX_EPISODE_STEPS = 10**7
+MAX_EPISODE_SUBSTEPS = 10**8
+MAX_SUBSTEP_ANGLE = 1.0
+MAX_CONDITION = 1e12
+RESET_OPTIONS = ("initial_speed", "target_speed", "g", "xi")
+
+
+def speed_range(name: str, value: Any, limit: float) -> tuple[float, float]:
+    """A number or a ``(low, high)`` pair inside ``(-limit, limit)``, as ``(low, high)``."""
+    if isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes)):
+        if len(value) != 2:
+            raise ValueError(f"{name} must be a number or a (low, high) pair, got {value!r}")
+        low, high = finite(f"{name}[0]", value[0]), finite(f"{name}[1]", value[1])
+    else:
+        low = high = finite(name, value)
+    if low > high:
+        raise ValueError(f"{name} = {value!r}: low must not exceed high")
+    if max(abs(low), abs(high)) >= limit:
+        raise ValueError(
+            f"{name} = {value!r} must lie strictly inside (-xi_limit, xi_limit) = ±{limit}"
+        )
+    return low, high
+
+
+def _weights(value: Any) -> dict[str, float]:
+    out = dict(DEFAULT_REWARD_WEIGHTS)
+    if value is None:
+        return out
+    if isinstance(value, Mapping):
+        unknown = set(value) - set(out)
+        if unknown:
+            raise ValueError(f"reward_weights: unknown terms {sorted(unknown)}; known {list(out)}")
+        items = dict(value)
+    elif isinstance(value, (Sequence, np.ndarray)) and not isinstance(value, (str, bytes)):
+        seq = list(value)
+        if len(seq) != 4:
+            raise ValueError(
+                f"reward_weights must be a mapping or 4 numbers {list(out)}, got {value!r}"
+            )
+        items = dict(zip(out, seq, strict=True))
+    else:
+        raise ArgumentTypeError(
+            f"reward_weights must be None, a mapping {{term: weight}} or a sequence of 4 numbers "
+            f"{list(out)}, got {value!r}"
+        )
+    for k, v in items.items():
+        out[k] = nonnegative(f"reward_weights[{k!r}]", v)
+    return out
+
+
+def episode_steps(
+    duration: float = DEFAULT_DURATION, steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
+) -> int:
+    """The episode length in steps for a duration: ``round(duration / dt)``, at least 1, with
+    ``dt = 2 pi / steps_per_period``. The environments truncate at this step unless
+    ``max_episode_steps`` is given."""
+    return max(1, int(round(duration / (2.0 * math.pi / steps_per_period))))
+
+
+@dataclass(frozen=True)
+class ResetOptions:
+    """Validated ``reset(options=...)``: speed ranges, and the exact ``g`` / ``xi`` or ``None``."""
+
+    initial_speed: tuple[float, float]
+    target_speed: tuple[float, float]
+    g: np.ndarray | None = None
+    xi: np.ndarray | None = None
+
+
+@dataclass(eq=False)
+class TaskConfig:
+    """Validated task settings shared by the single and the vector environment.
+
+    ``parameters`` names the physical keywords the system was built from (for error messages);
+    ``max_episode_steps`` (``None`` or ``-1``: ``round(duration / dt)``) sets the time limit.
+    """
+
+    system: MechanicalSystem
+    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
+    substeps: int = DEFAULT_SUBSTEPS
+    duration: float = DEFAULT_DURATION
+    max_force: float = 1.0
+    initial_speed: Any = DEFAULT_SPEED_RANGE
+    target_speed: Any = DEFAULT_SPEED_RANGE
+    perturbation: float = 0.0
+    reward_weights: Any = None
+    xi_limit: float = DEFAULT_XI_LIMIT
+    pose_limit: tuple[float, float] = (math.pi, math.pi)
+    max_episode_steps: int | None = None
+    parameters: str = "the system's parameters"
+    # derived
+    dt: float = field(init=False)
+    time_limit: int = field(init=False)
+    code: int = field(init=False)
+    I: np.ndarray = field(init=False, repr=False)
+    Iinv: np.ndarray = field(init=False, repr=False)
+    params: np.ndarray = field(init=False, repr=False)
+    default_options: ResetOptions = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        s = self.system
+        if s.m != 2 or s.n != 3:
+            raise ValueError(
+                f"the task needs n = 3 and m = 2 (Assumption 5), got n = {s.n}, m = {s.m}"
+            )
+        if not np.array_equal(s.xi_re, [0.0, 0.0, 1.0]):
+            raise ValueError(f"the task's pose error assumes xi_re = e3, got {s.xi_re.tolist()}")
+        s.require("standing", "assumption_5")
+        self.steps_per_period = positive_int(
+            "steps_per_period", self.steps_per_period, MAX_STEPS_PER_PERIOD
+        )
+        self.substeps = positive_int("substeps", self.substeps, MAX_SUBSTEPS)
+        self.duration = positive("duration", self.duration)
+        self.max_force = positive("max_force", self.max_force)
+        self.xi_limit = positive("xi_limit", self.xi_limit)
+        self.pose_limit = (
+            positive("pose_limit[0]", self.pose_limit[0]),
+            positive("pose_limit[1]", self.pose_limit[1]),
+        )
+        self.initial_speed = speed_range("initial_speed", self.initial_speed, self.xi_limit)
+        self.target_speed = speed_range("target_speed", self.target_speed, self.xi_limit)
+        self.perturbation = in_range(
+            "perturbation",
+            self.perturbation,
+            0.0,
+            self.xi_limit,
+            why="a perturbed initial velocity must start inside the box |xi_i| <= xi_limit",
+        )
+        self.reward_weights = _weights(self.reward_weights)
+        self.dt = 2.0 * math.pi / self.steps_per_period
+        self._check_physics()
+        self.time_limit = self._time_limit()
+        self.code, self.I, self.Iinv = kernel_arrays(s)
+        P = np.zeros(PARAM_WIDTH)
+        P[P_DT] = self.dt
+        P[P_MAX_FORCE] = self.max_force
+        P[P_SUBSTEPS] = self.substeps
+        P[P_MAX_STEPS] = self.time_limit
+        P[P_XI_LIMIT] = self.xi_limit
+        P[P_POSE_LIMIT : P_POSE_LIMIT + 2] = self.pose_limit
+        P[P_WEIGHTS : P_WEIGHTS + 4] = [self.reward_weights[k] for k in DEFAULT_REWARD_WEIGHTS]
+        P[P_SPEED_ROW : P_SPEED_ROW + 3] = np.linalg.inv(s.basis)[-1]
+        P[P_XI_RE : P_XI_RE + 3] = s.xi_re
+        P[P_FORCES : P_FORCES + 6] = np.asarray(s.forces, dtype=float).ravel()
+        self.params = P
+        self.default_options = ResetOptions(self.initial_speed, self.target_speed)
+
+    # ------------------------------------------------------------------ limits
+    def _check_physics(self) -> None:
+        s = self.system
+        for label, matrix in (("inertia matrix I", s.inertia), ("basis [b_1 b_2 xi_re]", s.basis)):
+            condition = float(np.linalg.cond(matrix))
+            if not condition <= MAX_CONDITION:
+                raise ValueError(
+                    f"{self.parameters}: the {label} has condition number {condition:.3g} > "
+                    f"{MAX_CONDITION:g}; double precision keeps no correct digit of the momenta "
+                    "and speeds at that scale (choose parameters of comparable magnitude)"
+                )
+        kick = self.dt * self.max_force * float(np.linalg.norm(s.B, 2))
+        angle = self.dt / self.substeps * (math.sqrt(3.0) * self.xi_limit + kick)
+        if not angle <= MAX_SUBSTEP_ANGLE:
+            raise ValueError(
+                f"max_force = {self.max_force:g}, xi_limit = {self.xi_limit:g}, "
+                f"steps_per_period = {self.steps_per_period}, substeps = {self.substeps} "
+                f"({self.parameters}): one RKMK4 substep would move {angle:.3g} > "
+                f"{MAX_SUBSTEP_ANGLE:g} (dt / substeps times the largest velocity reachable in a "
+                "step, sqrt(3) xi_limit + dt max_force |B|), which the integrator does not "
+                "resolve; lower max_force or xi_limit, or raise steps_per_period or substeps"
+            )
+
+    def _time_limit(self) -> int:
+        cap = self.max_episode_steps
+        if cap is None or (type(cap) is int and cap == -1):
+            steps = episode_steps(self.duration, self.steps_per_period)
+            if steps > MAX_EPISODE_STEPS:
+                raise ValueError(
+                    f"duration = {self.duration:g} is round(duration / dt) = {steps} steps > "
+                    f"{MAX_EPISODE_STEPS} (the longest episode the environments run)"
+                )
+            name = "duration"
+        else:
+            steps = positive_int("max_episode_steps", cap, MAX_EPISODE_STEPS)
+            name = "max_episode_steps"
+        if steps * self.substeps > MAX_EPISODE_SUBSTEPS:
+            raise ValueError(
+                f"{name}: {steps} steps x substeps = {self.substeps} is "
+                f"{steps * self.substeps} integrator substeps > {MAX_EPISODE_SUBSTEPS} per episode "
+                "(about a minute of one core); shorten the episode or lower substeps"
+            )
+        return steps
+
+    # ------------------------------------------------------------------ spaces
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        L = self.xi_limit
+        high = np.array([L, L, L, L, 1.0, 1.0, *self.pose_limit], dtype=np.float32)
+        return -high, high
+
+    # ------------------------------------------------------------------ reset
+    def reset_options(self, options: Any) -> ResetOptions:
+        """Validate ``reset(options=...)`` completely (before any random draw).
+
+        Raises:
+            TypeError: ``options`` is not a mapping (or ``None``).
+            ValueError: an unknown key, or a bad value, named.
+        """
+        if options is None:
+            return self.default_options
+        if not isinstance(options, Mapping):
+            raise ArgumentTypeError(
+                f"options must be a dict (keys {', '.join(RESET_OPTIONS)}) or None, got {options!r}"
+            )
+        if not options:
+            return self.default_options
+        unknown = set(options) - set(RESET_OPTIONS)
+        if unknown:
+            raise ValueError(
+                f"options: unknown reset options {sorted(unknown, key=str)}; "
+                f"known: {', '.join(RESET_OPTIONS)}"
+            )
+        initial = (
+            speed_range("options['initial_speed']", options["initial_speed"], self.xi_limit)
+            if "initial_speed" in options
+            else self.initial_speed
+        )
+        target = (
+            speed_range("options['target_speed']", options["target_speed"], self.xi_limit)
+            if "target_speed" in options
+            else self.target_speed
+        )
+        g = None
+        if "g" in options:
+            g = self.system.group.check_element("options['g']", options["g"], tol=1e-9)
+        xi = None
+        if "xi" in options:
+            xi = finite_array("options['xi']", options["xi"], (3,))
+            if np.abs(xi).max() > self.xi_limit:
+                raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
+        return ResetOptions(initial, target, g, xi)
+
+    def sample_reset(
+        self, rng: np.random.Generator, options: ResetOptions, row: np.ndarray
+    ) -> None:
+        """Write a fresh initial state into ``row`` (a state row), drawing from ``rng``.
+
+        Draws, in this order: the initial speed, the target speed (each ``low + (high - low) u``
+        with ``u = rng.random()``, as ``rng.uniform(low, high)``), then, if ``perturbation > 0``,
+        six numbers ``z ~ U(-1, 1)``: ``xi += perturbation * z[:3]`` (clipped to the box) and
+        ``g = g_ref exp(perturbation * z[3:])``. ``options`` (from :meth:`reset_options`) may
+        override the two speed ranges and set the exact initial ``g`` (then ``g_ref = g``) and
+        ``xi``.
+        """
+        u0, u1 = rng.random(2).tolist()
+        lo, hi = options.initial_speed
+        speed0 = lo + (hi - lo) * u0
+        lo, hi = options.target_speed
+        target = lo + (hi - lo) * u1
+        if options.g is None and options.xi is None and self.perturbation == 0.0:
+            # fast path (the autoresets of the vector env)
+            row[COL_G : COL_G_REF + 9] = _IDENTITY_STATE
+            row[COL_XI : COL_XI + 3] = speed0 * self.system.xi_re
+            row[COL_TARGET] = target
+            return
+        G = self.system.group
+        g_ref = np.eye(3) if options.g is None else options.g
+        g = g_ref.copy()
+        xi = speed0 * self.system.xi_re if options.xi is None else options.xi
+        if self.perturbation > 0.0:
+            z = rng.uniform(-1.0, 1.0, size=6)
+            if options.xi is None:
+                xi = np.clip(xi + self.perturbation * z[:3], -self.xi_limit, self.xi_limit)
+            if options.g is None:
+                g = G.mul_exp(g_ref, self.perturbation * z[3:])
+        row[COL_G : COL_G + 9] = g.ravel()
+        row[COL_XI : COL_XI + 3] = xi
+        row[COL_G_REF : COL_G_REF + 9] = g_ref.ravel()
+        row[COL_TARGET] = target
+
+
+_IDENTITY_STATE = np.concatenate([np.eye(3).ravel(), np.zeros(3), np.eye(3).ravel()])
+_IDENTITY_STATE.setflags(write=False)

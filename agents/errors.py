@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["ConfigError"]
+__all__ = ["ConfigError", "RunLockedError"]
 
 
 class ConfigError(ValueError):
@@ -10,3 +10,7 @@ class ConfigError(ValueError):
 
     The message names the file or key and says what is wrong with it.
     """
+
+
+class RunLockedError(ConfigError):
+    """Another live process is training into the same run directory (``train.lock``)."""

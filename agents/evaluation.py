@@ -1,7 +1,7 @@
 """The one evaluation loop used by every agent, its task metrics, and the seed scheme.
 
 Every agent -- zero, random, scripted, MPC, or a Stable-Baselines3 model through
-:class:`agents.sb3_agents.SB3Agent` -- is run by :func:`run_episode` on a single
+:class:`agents.loading.SB3Agent` -- is run by :func:`run_episode` on a single
 (un-normalised, unwrapped-reward) environment from ``gym.make``; returns are therefore always
 **raw** returns of the environment's documented reward.
 
@@ -37,6 +37,9 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
+# The agent names and constructor live in agents.registry; these names stay importable from here.
+from .registry import AGENT_NAMES, SB3_ALGOS, make_agent
+
 __all__ = [
     "Agent",
     "AGENT_NAMES",
@@ -68,10 +71,6 @@ VALIDATION_SEED_BASE: int = 5_000
 #: First seed of the test episodes (``releq evaluate``, benchmark).
 EVALUATION_SEED_BASE: int = 10_000
 _EPISODES_PER_EVAL_SEED = 1_000
-
-#: Agents the loop knows by name (``releq evaluate --agent``).
-SB3_ALGOS: tuple[str, ...] = ("ppo", "sac", "td3", "a2c", "ddpg")
-AGENT_NAMES: tuple[str, ...] = ("scripted", "mpc", "zero", "random", *SB3_ALGOS)
 
 #: Name -> meaning of every per-episode metric.
 METRIC_DOCS: dict[str, str] = {
@@ -286,12 +285,16 @@ class EvaluationResult:
         env_id: Environment id.
         episodes: One metrics dict per episode, in seed order.
         env_kwargs: Keyword arguments the environment was made with.
+        agent_info: What the agent reports about itself (``agent.describe()``, if it has one):
+            for a trained model the model file, the statistics used (``normalization``: the
+            ``VecNormalize`` file, or ``None`` for raw observations) and the env it was trained on.
     """
 
     agent: str
     env_id: str
     episodes: list[dict[str, float]] = field(default_factory=list)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    agent_info: dict[str, Any] = field(default_factory=dict)
 
     def column(self, key: str) -> np.ndarray:
         """Return one metric over the episodes as an array."""
@@ -356,7 +359,12 @@ def evaluate(
     Before the first episode the environment is reset and stepped once with zero action (a
     warm-up for compiled kernels); every episode then starts from ``env.reset(seed=seed)``.
     """
-    result = EvaluationResult(agent=agent_name, env_id=env_id or _env_id(env))
+    describe = getattr(agent, "describe", None)
+    result = EvaluationResult(
+        agent=agent_name,
+        env_id=env_id or _env_id(env),
+        agent_info=dict(describe()) if callable(describe) else {},
+    )
     seeds = list(seeds)
     if seeds:
         _warm_up(env, seeds[0], options)
@@ -381,54 +389,3 @@ def _warm_up(env: gym.Env, seed: int, options: Mapping[str, Any] | None) -> None
 def _env_id(env: gym.Env) -> str:
     spec = getattr(env, "spec", None)
     return spec.id if spec is not None else type(env.unwrapped).__name__
-
-
-# -------------------------------------------------------------------------------------- agents
-def make_agent(
-    name: str,
-    env: gym.Env,
-    *,
-    model: str | None = None,
-    seed: int = 0,
-    **kwargs: Any,
-) -> Agent:
-    """Build an agent by name, bound to ``env``.
-
-    Args:
-        name: One of :data:`AGENT_NAMES`.
-        env: The evaluation environment.
-        model: Path of a trained model (a run directory or a ``.zip``) for the SB3 agents.
-        seed: Seed of the random agent.
-        **kwargs: Passed to the agent's constructor (``epsilon``, ``rho`` for ``scripted``;
-            the MPC settings for ``mpc``; ``deterministic`` for SB3 agents).
-
-    Returns:
-        The agent.
-
-    Raises:
-        ValueError: For an unknown name or a missing model path.
-        FileNotFoundError: If the model file does not exist.
-    """
-    if name == "zero":
-        from .baselines import ZeroAgent
-
-        return ZeroAgent(env)
-    if name == "random":
-        from .baselines import RandomAgent
-
-        return RandomAgent(env, seed=seed)
-    if name == "scripted":
-        from .speed_control import SpeedControlAgent
-
-        return SpeedControlAgent(env, **kwargs)
-    if name == "mpc":
-        from . import mpc
-
-        return mpc.MPCAgent(env, **kwargs)
-    if name in SB3_ALGOS:
-        if model is None:
-            raise ValueError(f"agent {name!r} needs --model PATH (a run directory or model .zip)")
-        from .sb3_agents import load_sb3_agent
-
-        return load_sb3_agent(model, env, algo=name, **kwargs)
-    raise ValueError(f"unknown agent {name!r} (known: {', '.join(AGENT_NAMES)})")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -19,7 +20,13 @@ import yaml
 
 from .errors import ConfigError
 
-__all__ = ["atomic_savefig", "atomic_write_bytes", "atomic_write_text", "read_yaml"]
+__all__ = [
+    "atomic_savefig",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "read_json",
+    "read_yaml",
+]
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
@@ -61,3 +68,18 @@ def read_yaml(file: str | os.PathLike[str], what: str) -> Any:
     except (yaml.YAMLError, UnicodeDecodeError) as error:
         first = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise ConfigError(f"{file}: invalid YAML ({first})") from error
+
+
+def read_json(file: str | os.PathLike[str], what: str, recovery: str = "") -> Any:
+    """Parse a JSON file; :class:`ConfigError` naming the file (and ``recovery``, how to recover)
+    if it is missing, unreadable or invalid."""
+    file = Path(file)
+    hint = f"; {recovery}" if recovery else ""
+    if not file.is_file():
+        raise ConfigError(f"{what} not found: {file}{hint}")
+    try:
+        return json.loads(file.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{file}: invalid {what} ({error}){hint}") from None
+    except OSError as error:
+        raise ConfigError(f"{file}: cannot read {what} ({error.strerror}){hint}") from None

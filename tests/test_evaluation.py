@@ -202,7 +202,9 @@ def test_sb3_adapter_normalises_with_frozen_statistics(tmp_path: Any) -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.sb3_agents import SB3Agent, _frozen_copy, make_train_env
+    from agents.callbacks import frozen_copy as _frozen_copy
+    from agents.env_factory import make_train_env
+    from agents.loading import SB3Agent
 
     venv = VecNormalize(make_train_env("ReleqSatellite-v0", 2, 0, SHORT))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")

@@ -12,7 +12,7 @@ import yaml
 
 optuna = pytest.importorskip("optuna")
 
-from agents.sb3_agents import preprocess_hyperparams  # noqa: E402
+from agents.hyperparams import preprocess_hyperparams  # noqa: E402
 from experiments.tune import run_study, sample_ppo_params  # noqa: E402
 
 ENV = "ReleqSatellite-v0"

@@ -35,6 +35,7 @@ from ..mechanics import MechanicalSystem
 from ..validation import finite, finite_array
 from .configuration_inversion import ConfigurationInversion, configuration_inversion
 from .frequencies import DEFAULT_SPAN_TOL
+from .regime import check_eps, check_start
 from .signals import AnalyticSignal
 from .speed_inversion import SpeedInversion, speed_inversion
 from .system_data import system_data
@@ -45,6 +46,8 @@ Plant = Callable[[AnalyticSignal, float], State]
 
 ASSUMPTIONS = ("standing", "assumption_1", "assumption_2", "assumption_4", "assumption_5")
 TWO_PI = 2.0 * math.pi
+#: Largest distance from the group (``distance_from_group``) accepted for ``g`` and ``g0``.
+GROUP_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -112,15 +115,18 @@ def errors(
 
 def _check(
     system: MechanicalSystem, eps: float, sigma: float, rho: float, g0: Array, g: Array, xi: Array
-) -> None:
+) -> tuple[Array, Array, Array]:
+    """Validate the arguments (errors name them) and warn outside the regime (:mod:`.regime`)."""
     system_data(system).require(system, ASSUMPTIONS)
     for name, value in (("eps", eps), ("sigma", sigma), ("rho", rho)):
         finite(name, value)
-    if not 0.0 < eps < 1.0:
-        raise ValueError(f"Proposition 10 needs 0 < eps << 1, got eps = {eps}")
-    k = system.group.matrix_dim
-    for name, value, shape in (("g0", g0, (k, k)), ("g", g, (k, k)), ("xi", xi, (system.n,))):
-        finite_array(name, value, shape)
+    check_eps(eps)
+    G = system.group
+    g0 = G.check_element("g0", g0, GROUP_TOL)
+    g = G.check_element("g", g, GROUP_TOL)
+    xi = finite_array("xi", xi, (system.n,))
+    check_start(system, eps, sigma, g0, g, xi)
+    return g0, g, xi
 
 
 def change_speed_steps(
@@ -149,16 +155,18 @@ def change_speed_steps(
         span_tol: span tolerance of Definition 4 (Remark 6).
 
     Raises:
-        ValueError: naming a failing assumption or a bad argument.
+        ValueError: naming a failing assumption or a bad argument (non-finite numbers, ``eps``
+            outside ``(0, 1)``, ``g`` or ``g0`` off the group by more than ``GROUP_TOL``).
+
+    Warns:
+        RegimeWarning: ``eps > 0.3`` or a start far from the relative equilibrium
+            (:mod:`releq_gym.control.regime`).
     """
-    eps, sigma, rho = float(eps), float(sigma), float(rho)
-    _check(system, eps, sigma, rho, g0, g, xi)
+    eps, sigma, rho = (finite(k, v) for k, v in (("eps", eps), ("sigma", sigma), ("rho", rho)))
+    g0, g_start, xi_start = _check(system, eps, sigma, rho, g0, g, xi)
     G = system.group
     data = system_data(system)
     xi_re = system.xi_re
-    g0 = np.array(g0, dtype=float)
-    g_start = np.array(g, dtype=float)
-    xi_start = np.array(xi, dtype=float)
     xi_error, nu_error = errors(system, eps, sigma, g0, g_start, xi_start)
 
     # first half: speed_inversion(sigma, eta), eta = rho xi_re - e^{2 pi sigma A_re} xi_error

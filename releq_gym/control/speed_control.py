@@ -20,7 +20,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..mechanics import MechanicalSystem
-from .change_speed import ASSUMPTIONS, ChangeSpeedResult, change_speed
+from ..validation import finite, finite_array, in_range, integer, positive_int
+from .change_speed import ASSUMPTIONS, GROUP_TOL, ChangeSpeedResult, change_speed
 from .frequencies import DEFAULT_SPAN_TOL
 from .signals import AnalyticSignal
 
@@ -191,11 +192,16 @@ def speed_control(
 
     Args:
         system: satisfies the standing assumption and Assumptions 1, 2, 4, 5.
-        epsilon: ``0 < eps << 1``.
+        epsilon: ``0 < eps << 1``: ``ValueError`` outside ``(0, 1)``, a
+            :class:`~releq_gym.control.regime.RegimeWarning` above ``0.3``.
         rho: speed change per primitive ``eps^2 rho``; a number, or one value per primitive.
-        n_primitives: ``N >= 0``.
+        n_primitives: ``N >= 1``.
         sigma: the initial reference speed ``sigma_1``.
-        g, xi: the initial state ``g(0)``, ``xi(0)``.
+        g, xi: the initial state ``g(0)``, ``xi(0)``; ``g`` must be a group element (distance from
+            the group at most ``1e-6``; ``system.group.project`` gives the nearest one). A
+            :class:`~releq_gym.control.regime.RegimeWarning` names ``xi`` (or ``g``) when the start
+            is far from the relative equilibrium (``|xi - sigma xi_re| > eps`` in the
+            kinetic-energy norm, in units of ``|xi_re|``).
         g0: the reference configuration of Proposition 10 (default ``g``).
         rtol, atol: ODE tolerances; samples_per_period: density of the recorded trajectory.
         span_tol: span tolerance of Definition 4.
@@ -204,22 +210,30 @@ def speed_control(
         A :class:`SpeedControlResult`.
 
     Raises:
-        ValueError: naming a failing assumption or a bad argument.
+        ValueError: naming a failing assumption or the bad argument (non-finite numbers, ``g`` off
+            the group, ``n_primitives < 1``, ``epsilon`` outside ``(0, 1)``).
+        TypeError: (as :class:`~releq_gym.validation.ArgumentTypeError`, also a ``ValueError``)
+            for an argument of the wrong kind.
     """
     system.require(*ASSUMPTIONS)
-    if isinstance(n_primitives, bool) or int(n_primitives) != n_primitives or n_primitives < 0:
-        raise ValueError(f"n_primitives must be an integer >= 0, got {n_primitives!r}")
-    N = int(n_primitives)
-    rhos = (
-        np.broadcast_to(np.asarray(rho, dtype=float), (N,)).copy()
-        if np.ndim(rho) == 0
-        else np.asarray(rho, dtype=float)
-    )
-    if rhos.shape != (N,) or not np.all(np.isfinite(rhos)):
-        raise ValueError(f"rho must be a finite number or an array of {N} values, got {rho!r}")
-    g = np.array(g, dtype=float)
-    xi = np.array(xi, dtype=float)
-    g0 = g.copy() if g0 is None else np.array(g0, dtype=float)
+    epsilon = finite("epsilon", epsilon)
+    if not 0.0 < epsilon < 1.0:
+        raise ValueError(
+            f"epsilon must lie in (0, 1): Proposition 11 needs 0 < eps << 1, got {epsilon}"
+        )
+    N = positive_int("n_primitives", n_primitives)
+    sigma = finite("sigma", sigma)
+    if np.ndim(rho) == 0:
+        rhos = np.full(N, finite("rho", rho))
+    else:
+        rhos = finite_array("rho", rho, (N,))
+    G = system.group
+    g = G.check_element("g", g, GROUP_TOL)
+    xi = finite_array("xi", xi, (system.n,))
+    g0 = g.copy() if g0 is None else G.check_element("g0", g0, GROUP_TOL)
+    rtol = in_range("rtol", rtol, 0.0, 1e-3, low_open=True, why="a solve_ivp tolerance")
+    atol = in_range("atol", atol, 0.0, 1e-3, low_open=True, why="a solve_ivp tolerance")
+    samples_per_period = integer("samples_per_period", samples_per_period, 0, 100_000)
     plant = OdePlant(system, g, xi, rtol=rtol, atol=atol, samples_per_period=samples_per_period)
     sigmas, gs, xis, refs, primitives = [float(sigma)], [g], [xi], [g0], []
     state = (g, xi)

@@ -15,8 +15,12 @@ check that it is called once per step) and the documented attributes ``env.unwra
 
 Sampling: each action is the control's value at the midpoint of its step divided by
 ``max_force`` (``sampling="midpoint"``, default), or its average over the step (``"average"``,
-4-point Gauss-Legendre per step). The value at the step's start would be about 100x worse
-(``shared/design/ALGORITHM_NOTES.md`` sec. 5).
+4-point Gauss-Legendre per step). A zero-order hold of ``u(t_k)`` shifts the applied control by
+half a step, an ``O(dt)`` error, while the midpoint and the average err by ``O(dt^2)``. Measured
+on the planar body (``eps = 0.1``, 64 steps per ``2 pi``), velocity error per primitive: value at
+the step's start 4.7e-3 (about 100x the continuous-time error), midpoint 6.0e-5, average 8.7e-5;
+on the satellite (``sigma = 0.3``, ``rho = 1``) the midpoint gives about 3.4e-4 at 64 steps and
+2.3e-4 (the continuous-time value) at 128 (``tests/test_agents_speed_control.py``).
 
 rho: a number runs Proposition 11 with that ``rho`` in every primitive. ``rho=None`` chooses, at the
 start of each primitive ``k``, ``rho_k = clip((target - sigma_k) / eps^2, -rho_max, rho_max)`` with
@@ -36,7 +40,10 @@ primitives of ``4 pi``.
 
 :class:`SpeedControlPolicy` is the adapter for SB3's ``evaluate_policy``: ``predict(obs, state,
 episode_start, deterministic)`` reads the same information through the environments' public
-accessor ``controller_state()`` (``docs/CONTRACT.md``), one agent per sub-environment.
+accessor ``controller_state()`` (the ``info`` of the latest reset/step; ``docs/design.md``), one
+agent per sub-environment, on a single environment, on SB3's ``DummyVecEnv`` and on
+:func:`releq_gym.sb3.make_vec_env` (whose ``env_method("controller_state")`` returns one dict per
+sub-environment).
 """
 
 from __future__ import annotations
@@ -239,7 +246,7 @@ class SpeedControlPolicy:
     Bound to one environment: a Gymnasium env (single observations) or an SB3 ``VecEnv`` (batched
     observations, as ``evaluate_policy`` passes). The full state comes from the environments'
     public accessor ``controller_state()`` (the ``info`` dict of the latest reset/step, see
-    ``docs/CONTRACT.md``), via ``env.unwrapped`` or ``VecEnv.env_method``. One
+    ``docs/design.md``), via ``env.unwrapped`` or ``VecEnv.env_method``. One
     :class:`SpeedControlAgent` per sub-environment; an episode (re)starts where ``episode_start``
     is true or ``info["t"] == 0``.
 
@@ -259,9 +266,19 @@ class SpeedControlPolicy:
         self._started = [False] * len(self.agents)
 
     def _states(self) -> list[dict[str, Any]]:
-        if self.is_vec:
-            return list(self.env.env_method("controller_state"))
-        return [self.env.unwrapped.controller_state()]
+        if not self.is_vec:
+            return [self.env.unwrapped.controller_state()]
+        states = list(self.env.env_method("controller_state"))
+        n = len(self.agents)
+        if len(states) != n:
+            raise RuntimeError(
+                f"env_method('controller_state') returned {len(states)} states for {n} envs"
+            )
+        first = states[0]
+        if isinstance(first.get("t"), np.ndarray) and np.ndim(first["t"]) == 1:
+            # a batched dict repeated per index (a vector env without per_env_methods): split it
+            return [{key: value[i] for key, value in first.items()} for i in range(n)]
+        return states
 
     def predict(
         self,

@@ -31,17 +31,21 @@ so SB3 stays an optional dependency (``pip install "releq_gym[train]"``).
 
 from __future__ import annotations
 
+import functools
 import time
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
+from .validation import integer, positive_int
+
 try:
     from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
     from stable_baselines3.common.vec_env.base_vec_env import (
         VecEnv,
         VecEnvIndices,
@@ -193,6 +197,9 @@ class VecEnvAdapter(VecEnv):
         self.info_keys = None if info_keys is None else tuple(info_keys)
         # the "sync"/"async" vectorizers hold real sub-environments
         self._sub_envs: list[gym.Env] | None = getattr(venv, "envs", None)
+        # a releq_gym native vector env builds per-environment infos itself (one info builder)
+        native = venv.unwrapped
+        self._info_dicts = getattr(native, "info_dicts", None) if venv is native else None
         # SB3's VecEnv.__init__ reads render_mode through get_attr, so venv must be set first.
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
         self.metadata = dict(venv.metadata)
@@ -222,9 +229,19 @@ class VecEnvAdapter(VecEnv):
             arguments["options"] = dict(options[0])
         return arguments
 
+    def _split(
+        self, info: dict[str, Any], indices: list[int] | None = None
+    ) -> list[dict[str, Any]]:
+        """Per-environment infos of the latest step/reset (all, or ``indices`` only)."""
+        if self._info_dicts is not None:
+            return list(self._info_dicts(indices, self.info_keys))
+        if indices is None:
+            return split_vector_info(info, self.num_envs, self.info_keys)
+        return split_vector_info(_select(info, indices), len(indices), self.info_keys)
+
     def reset(self) -> VecEnvObs:
         observations, info = self.venv.reset(**self._reset_arguments())
-        self.reset_infos = split_vector_info(info, self.num_envs, self.info_keys)
+        self.reset_infos = self._split(info)
         self._episode_returns[:] = 0.0
         self._episode_lengths[:] = 0
         self._reset_seeds()
@@ -249,7 +266,7 @@ class VecEnvAdapter(VecEnv):
 
         terminal_observations: list[np.ndarray] = []
         if not finished:
-            infos = split_vector_info(info, self.num_envs, self.info_keys)
+            infos = self._split(info)
         elif self.autoreset_mode is AutoresetMode.SAME_STEP:
             # the vector env already reset them: the top-level info of a finished env is its
             # reset info, its step info is in final_info
@@ -267,16 +284,14 @@ class VecEnvAdapter(VecEnv):
                 terminal_observations.append(np.array(final_obs[index], copy=True))
         else:
             # NEXT_STEP / DISABLED: reset the finished ones now, in the same step (SB3 semantics)
-            infos = split_vector_info(info, self.num_envs, self.info_keys)
+            infos = self._split(info)  # before the reset changes the finished rows
             terminal_observations = list(observations[finished])
             reset_observations, reset_info = self.venv.reset(options={"reset_mask": dones.copy()})
             reset_observations = np.asarray(reset_observations)
             if not self._reset_mask_checked:
                 self._check_reset_mask(observations, reset_observations, dones)
             observations[finished] = reset_observations[finished]
-            reset_infos = split_vector_info(
-                _select(reset_info, finished), len(finished), self.info_keys
-            )
+            reset_infos = self._split(reset_info, finished)
             for index, reset_info_i in zip(finished, reset_infos, strict=True):
                 self.reset_infos[index] = reset_info_i
 
@@ -365,8 +380,11 @@ class VecEnvAdapter(VecEnv):
     ) -> list[Any]:
         """Call a method of each requested sub-environment.
 
-        Over real sub-environments each one is called. On a batched environment the method is
-        called once on it and its result is returned for each requested index.
+        Over real sub-environments each one is called. On a batched environment, a method the
+        environment lists in ``per_env_methods`` (``{name: batched_name}``, e.g. the releq_gym
+        environments' ``{"controller_state": "info_dicts"}``) is answered with one result per
+        index, as over real sub-environments (``batched_name(indices, ...)`` returns the list);
+        any other method is called once and its result returned for each requested index.
         """
         selected = self._indices(indices)
         if self._sub_envs is not None:
@@ -374,6 +392,10 @@ class VecEnvAdapter(VecEnv):
                 self._sub_envs[index].get_wrapper_attr(method_name)(*method_args, **method_kwargs)
                 for index in selected
             ]
+        per_env = getattr(self.venv.unwrapped, "per_env_methods", {})
+        if method_name in per_env:
+            batched = self._vector_attr(per_env[method_name])
+            return list(batched(selected, *method_args, **method_kwargs))
         result = self._vector_attr(method_name)(*method_args, **method_kwargs)
         return [result for _ in selected]
 
@@ -413,42 +435,148 @@ class VecEnvAdapter(VecEnv):
         return f"{type(self).__name__}({self.venv!r}, num_envs={self.num_envs})"
 
 
+_ADAPTER_KWARGS = ("monitor", "info_keys")
+
+
 def make_vec_env(
     env_id: str,
     n_envs: int = 1,
     seed: int | None = None,
+    start_index: int = 0,
+    monitor_dir: str | None = None,
+    wrapper_class: Callable[..., gym.Env] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    vec_env_cls: type[VecEnv] | None = None,
+    vec_env_kwargs: dict[str, Any] | None = None,
+    monitor_kwargs: dict[str, Any] | None = None,
+    wrapper_kwargs: dict[str, Any] | None = None,
     *,
     monitor: bool = True,
     info_keys: Iterable[str] | None = None,
     vectorization_mode: str | None = None,
-    **env_kwargs: Any,
-) -> VecEnvAdapter:
-    """An SB3 ``VecEnv`` of ``n_envs`` environments ``env_id``, like SB3's ``make_vec_env``.
+    **extra_env_kwargs: Any,
+) -> VecEnv:
+    """An SB3 ``VecEnv`` of ``n_envs`` environments ``env_id``, with SB3's ``make_vec_env`` signature.
 
-    Uses the id's native batched environment (``gym.make_vec(...,
-    vectorization_mode="vector_entry_point")``) when it has one, else Gymnasium's
-    ``SyncVectorEnv`` of ``gym.make(env_id)``; ``vectorization_mode`` overrides that choice.
-    ``env_kwargs`` go to the environment constructor (for example ``max_episode_steps``,
-    ``steps_per_period``). As SB3's ``make_vec_env``: the action space is seeded with ``seed``
-    and ``seed(seed)`` is called, so the first ``reset()`` seeds sub-environment ``i`` with
-    ``seed + i`` (``seed=None`` draws a random one). Unlike SB3's, ``render_mode`` defaults to
-    ``None`` (pass ``render_mode="rgb_array"`` for video recording).
+    By default (``vec_env_cls=None``) the result is a :class:`VecEnvAdapter` over the id's native
+    batched environment (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) when it
+    has one, else over Gymnasium's ``SyncVectorEnv``; ``vectorization_mode`` overrides that choice.
+
+    Arguments, SB3's first (the supported subset; anything else raises an error naming it):
+
+    * ``env_id``: a registered id (a string; for a callable use SB3's ``make_vec_env``).
+    * ``n_envs``: a positive integer. ``seed``: ``None`` or an integer >= 0; as in SB3 the action
+      space is seeded with ``seed + start_index`` and ``seed(seed)`` is called, so the first
+      ``reset()`` seeds sub-environment ``i`` with ``seed + i``.
+    * ``start_index``: an integer >= 0 (SB3's rank offset; it offsets the action-space seed).
+    * ``env_kwargs``: constructor keywords (also accepted as extra keywords, e.g.
+      ``max_episode_steps=K``, ``duration=D``; the same key in both is an error).
+    * ``wrapper_class`` (with ``wrapper_kwargs``): applied to every single environment, so the
+      sub-environments are real ones (``SyncVectorEnv``), as in SB3.
+    * ``vec_env_cls``: ``None`` or :class:`VecEnvAdapter` (then ``vec_env_kwargs`` may hold its
+      keywords ``monitor``, ``info_keys``), or SB3's ``DummyVecEnv`` / ``SubprocVecEnv``, which
+      delegates the whole call to SB3's own ``make_vec_env`` (``Monitor``-wrapped single
+      environments; there ``monitor_dir``, ``monitor_kwargs`` and ``vec_env_kwargs`` mean what
+      they mean in SB3).
+    * ``monitor_dir`` / ``monitor_kwargs``: only with ``vec_env_cls=DummyVecEnv`` or
+      ``SubprocVecEnv`` (the adapter keeps ``Monitor``'s episode statistics in the infos but writes
+      no monitor files; wrap it in ``VecMonitor(venv, filename)`` for files).
+
+    Unlike SB3's, ``render_mode`` defaults to ``None`` (pass ``render_mode="rgb_array"`` in
+    ``env_kwargs`` for video recording; the batched environment does not render, so single
+    environments are used then).
     """
-    if n_envs < 1:
-        raise ValueError(f"n_envs must be at least 1, got {n_envs}")
+    if not isinstance(env_id, str):
+        raise TypeError(
+            f"env_id must be a registered environment id (a string), got {env_id!r}; for a "
+            "callable use stable_baselines3.common.env_util.make_vec_env"
+        )
+    n_envs = positive_int("n_envs", n_envs)
+    if seed is not None:
+        seed = integer("seed", seed, minimum=0)
+    start_index = integer("start_index", start_index, minimum=0)
+    for name, value in (
+        ("env_kwargs", env_kwargs),
+        ("vec_env_kwargs", vec_env_kwargs),
+        ("monitor_kwargs", monitor_kwargs),
+        ("wrapper_kwargs", wrapper_kwargs),
+    ):
+        if value is not None and not isinstance(value, dict):
+            raise TypeError(f"{name} must be a dict or None, got {value!r}")
+    kwargs = dict(env_kwargs or {})
+    both = set(kwargs) & set(extra_env_kwargs)
+    if both:
+        raise ValueError(f"env_kwargs: {sorted(both)} given both in env_kwargs and as keywords")
+    kwargs.update(extra_env_kwargs)
+    if wrapper_class is None and wrapper_kwargs:
+        raise ValueError("wrapper_kwargs needs a wrapper_class")
+    if wrapper_class is not None and not callable(wrapper_class):
+        raise TypeError(f"wrapper_class must be callable (env -> env), got {wrapper_class!r}")
+
+    if isinstance(vec_env_cls, type) and issubclass(vec_env_cls, (DummyVecEnv, SubprocVecEnv)):
+        from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+
+        return sb3_make_vec_env(
+            env_id,
+            n_envs=n_envs,
+            seed=seed,
+            start_index=start_index,
+            monitor_dir=monitor_dir,
+            wrapper_class=wrapper_class,
+            env_kwargs=kwargs,
+            vec_env_cls=vec_env_cls,
+            vec_env_kwargs=vec_env_kwargs,
+            monitor_kwargs=monitor_kwargs,
+            wrapper_kwargs=wrapper_kwargs,
+        )
+    if vec_env_cls is not None and vec_env_cls is not VecEnvAdapter:
+        raise TypeError(
+            f"vec_env_cls must be None, VecEnvAdapter, DummyVecEnv or SubprocVecEnv, got "
+            f"{vec_env_cls!r}"
+        )
+    if monitor_dir is not None:
+        raise ValueError(
+            "monitor_dir: the adapter writes no Monitor files; pass vec_env_cls=DummyVecEnv "
+            "(SB3's path) or wrap the result in VecMonitor(venv, filename=...)"
+        )
+    if monitor_kwargs:
+        raise ValueError(
+            "monitor_kwargs: only with vec_env_cls=DummyVecEnv or SubprocVecEnv (Monitor wrappers)"
+        )
+    adapter_kwargs: dict[str, Any] = {"monitor": monitor, "info_keys": info_keys}
+    for key, value in (vec_env_kwargs or {}).items():
+        if key not in _ADAPTER_KWARGS:
+            raise ValueError(
+                f"vec_env_kwargs: unknown keyword {key!r} for VecEnvAdapter; known: "
+                f"{', '.join(_ADAPTER_KWARGS)}"
+            )
+        adapter_kwargs[key] = value
+
+    make_kwargs: dict[str, Any] = dict(kwargs)
+    if wrapper_class is not None:
+        if vectorization_mode not in (None, "sync"):
+            raise ValueError(
+                "wrapper_class needs real sub-environments (vectorization_mode='sync'), got "
+                f"vectorization_mode={vectorization_mode!r}"
+            )
+        wrapper = (
+            functools.partial(wrapper_class, **wrapper_kwargs) if wrapper_kwargs else wrapper_class
+        )
+        vectorization_mode = "sync"
+        make_kwargs["wrappers"] = [wrapper]
     # vectorization_mode=None: make_vec picks the vector_entry_point when the id has one,
     # else "sync"; it also imports the module of a "module:Env-v0" id.
     try:
         venv = gym.make_vec(
-            env_id, num_envs=n_envs, vectorization_mode=vectorization_mode, **env_kwargs
+            env_id, num_envs=n_envs, vectorization_mode=vectorization_mode, **make_kwargs
         )
     except ValueError:
         # a native batched environment that does not render: render single environments
-        if vectorization_mode is not None or env_kwargs.get("render_mode") is None:
+        if vectorization_mode is not None or kwargs.get("render_mode") is None:
             raise
-        venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="sync", **env_kwargs)
-    vec_env = VecEnvAdapter(venv, monitor=monitor, info_keys=info_keys)
+        venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="sync", **make_kwargs)
+    vec_env = VecEnvAdapter(venv, **adapter_kwargs)
     if seed is not None:
-        vec_env.action_space.seed(seed)
+        vec_env.action_space.seed(seed + start_index)
     vec_env.seed(seed)
     return vec_env

@@ -74,18 +74,42 @@ def row_infos(
     rows: Sequence[int] | None = None,
     keys: Iterable[str] | None = None,
 ) -> list[dict[str, Any]]:
-    """One :func:`row_info` per row in ``rows`` (default: all), restricted to ``keys`` if given."""
-    indices = range(state.shape[0]) if rows is None else rows
-    if keys is None:
+    """One :func:`row_info` dict per row in ``rows`` (default: all), restricted to ``keys``.
+
+    The same values as :func:`row_info` row by row, built column-wise (a few array operations for
+    the whole batch, then one dict per row).
+    """
+    if keys is None and (
+        rows is None and state.shape[0] <= 4 or rows is not None and len(rows) <= 4
+    ):
+        # a few rows: row by row is faster
+        indices = range(state.shape[0]) if rows is None else rows
         return [row_info(state[i], dt)[0] for i in indices]
-    wanted = tuple(keys)
-    unknown = set(wanted) - set(INFO_KEYS)
-    if unknown:
-        raise ValueError(f"keys: unknown info keys {sorted(unknown)}; known: {list(INFO_KEYS)}")
-    if not wanted:
-        return [{} for _ in indices]
-    out = []
-    for i in indices:
-        info = row_info(state[i], dt)[0]
-        out.append({key: info[key] for key in wanted})
-    return out
+    s = state.copy() if rows is None else state[list(rows)]
+    n = s.shape[0]
+    wanted = None if keys is None else set(keys)
+    if wanted is not None:
+        unknown = wanted - set(INFO_KEYS)
+        if unknown:
+            raise ValueError(f"keys: unknown info keys {sorted(unknown)}; known: {list(INFO_KEYS)}")
+        if not wanted:
+            return [{} for _ in range(n)]
+    names: list[str] = []
+    columns: list[Any] = []
+    for key, col in _SCALARS:
+        if wanted is None or key in wanted:
+            names.append(key)
+            columns.append(s[:, col].tolist())
+    for key, part, shape in _ARRAYS:
+        if wanted is None or key in wanted:
+            names.append(key)
+            columns.append(list(s[:, part].reshape(n, *shape)))
+    for key, col in _BOOLS:
+        if wanted is None or key in wanted:
+            names.append(key)
+            columns.append((s[:, col] != 0.0).tolist())
+    for key, col in _TIMES:
+        if wanted is None or key in wanted:
+            names.append(key)
+            columns.append((s[:, col] * dt).tolist())
+    return [dict(zip(names, values, strict=True)) for values in zip(*columns, strict=True)]

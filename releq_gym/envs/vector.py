@@ -48,6 +48,10 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
     """Base class of the native vector environments (see the single environments for the task)."""
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    #: Methods whose per-sub-environment results an SB3 ``env_method`` call wants one by one:
+    #: ``controller_state`` (one batched dict here) is answered by ``info_dicts(indices)``
+    #: (:class:`releq_gym.sb3.VecEnvAdapter` reads this).
+    per_env_methods: dict[str, str] = {"controller_state": "info_dicts"}
 
     def __init__(
         self,

@@ -18,13 +18,45 @@ Usage::
 
 from __future__ import annotations
 
-from .backends import BACKENDS, run_cells
-from .cell import execute_run
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from .backends import BACKENDS
 from .command import add_arguments, main, run_from_args
-from .config import AgentSpec, BenchmarkConfig, RunSpec, load_config, plan_runs
-from .runner import run_benchmark
-from .store import run_done
-from .tables import TABLE_METRICS, Row, aggregate, write_tables
+
+#: Public name -> submodule; imported on first access, so that building the ``releq`` parser
+#: (``add_arguments``) loads neither Gymnasium nor the agents.
+_LAZY = {
+    "run_cells": "backends",
+    "execute_run": "cell",
+    "AgentSpec": "config",
+    "BenchmarkConfig": "config",
+    "RunSpec": "config",
+    "load_config": "config",
+    "plan_runs": "config",
+    "run_benchmark": "runner",
+    "run_done": "store",
+    "TABLE_METRICS": "tables",
+    "Row": "tables",
+    "aggregate": "tables",
+    "write_tables": "tables",
+}
+
+
+if TYPE_CHECKING:
+    from .backends import run_cells
+    from .cell import execute_run
+    from .config import AgentSpec, BenchmarkConfig, RunSpec, load_config, plan_runs
+    from .runner import run_benchmark
+    from .store import run_done
+    from .tables import TABLE_METRICS, Row, aggregate, write_tables
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "BACKENDS",

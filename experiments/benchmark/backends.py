@@ -23,12 +23,12 @@ import socket
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from agents.errors import ConfigError
 
-from .cell import execute_run
-from .config import RunSpec
+if TYPE_CHECKING:
+    from .config import RunSpec
 
 __all__ = [
     "BACKENDS",
@@ -48,7 +48,7 @@ BACKENDS = ("local", "ray")
 DISTRIBUTED_HINT = 'pip install "releq_gym[distributed]"'
 
 #: ``done(spec, error)``: a cell finished (``error`` is ``None``) or raised ``error``.
-Done = Callable[[RunSpec, BaseException | None], None]
+Done = Callable[["RunSpec", "BaseException | None"], None]
 
 
 def run_cells(
@@ -95,6 +95,8 @@ def check_backend(backend: str, address: str | None = None) -> None:
 
 # ------------------------------------------------------------------------------------ local
 def _run_local(todo: Sequence[RunSpec], out: Path, done: Done, jobs: int, threads: int) -> None:
+    from .cell import execute_run
+
     if jobs <= 1:
         for spec in todo:
             try:
@@ -206,6 +208,8 @@ def _run_ray(
     address: str | None,
     max_retries: int,
 ) -> None:
+    from .cell import execute_run
+
     import_ray()
     with ray_session(address, num_cpus=jobs * threads) as ray:
         task = ray.remote(num_cpus=threads, max_retries=max_retries, retry_exceptions=False)(

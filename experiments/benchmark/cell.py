@@ -17,8 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluation import evaluate, evaluation_seeds, make_agent
+from agents.env_factory import make_eval_env
+from agents.evaluation import evaluate, evaluation_seeds
 from agents.io import atomic_write_text
+from agents.registry import make_agent
 
 from .config import RunSpec, hyperparams_entry
 
@@ -61,8 +63,6 @@ def execute_run(spec: RunSpec, out: str | os.PathLike[str], threads: int = 1) ->
             threads=threads,
         )
         train_info = {"timesteps": result.timesteps, "train_seconds": result.train_seconds}
-    from agents.sb3_agents import make_eval_env
-
     env = make_eval_env(spec.env_id, spec.env_kwargs)
     agent = make_agent(
         spec.agent.name,
@@ -91,6 +91,7 @@ def execute_run(spec: RunSpec, out: str | os.PathLike[str], threads: int = 1) ->
         "env_kwargs": dict(spec.env_kwargs),
         "eval_seconds": time.perf_counter() - start,
         **train_info,
+        "agent_info": dict(getattr(evaluation, "agent_info", None) or {}),
         "episodes": evaluation.episodes,
     }
     file = directory / "evaluation.json"

@@ -10,7 +10,8 @@ Examples::
 
 ``--config`` takes a packaged name (``--list-configs``) or a path. Bad input raises
 :class:`agents.errors.ConfigError` (a ``ValueError``) with a one-line message naming it; the
-``releq`` CLI and :func:`main` turn it into exit status 2.
+``releq`` CLI and :func:`main` turn it into exit status 2. Importing this module (to build a
+parser) loads neither Gymnasium nor the agents: they are imported when the command runs.
 """
 
 from __future__ import annotations
@@ -22,13 +23,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from agents.errors import ConfigError
-from agents.progress import progress_bar
 
 from .backends import BACKENDS
-from .config import load_config, plan_runs
-from .runner import run_benchmark
-from .store import read_failures
-from .tables import write_tables
 
 __all__ = ["add_arguments", "list_configs", "main", "resolve", "run_from_args"]
 
@@ -120,6 +116,13 @@ def run_from_args(args: argparse.Namespace) -> int:
     Raises:
         ConfigError: For bad flags or configs (one line naming the input).
     """
+    from agents.progress import progress_bar
+
+    from .config import load_config, plan_runs
+    from .runner import run_benchmark
+    from .store import read_failures
+    from .tables import write_tables
+
     if getattr(args, "list_configs", False):
         for name, path, summary in list_configs():
             print(f"{name:<12} {summary}  ({path})")

@@ -37,8 +37,9 @@ from pathlib import Path
 from typing import Any
 
 from agents.errors import ConfigError
-from agents.evaluation import AGENT_NAMES, SB3_ALGOS, SPEED_TOLERANCE
+from agents.evaluation import SPEED_TOLERANCE
 from agents.io import read_yaml
+from agents.registry import AGENT_NAMES, SB3_ALGOS, agent_entry
 from releq_gym import validation
 
 __all__ = [
@@ -118,13 +119,13 @@ class BenchmarkConfig:
 
 
 def hyperparams_entry(agent: AgentSpec, env_id: str) -> dict[str, Any]:
-    """The hyperparameter entry of a trained agent on ``env_id``: the file's, then overrides."""
-    from agents.sb3_agents import load_hyperparams
+    """The hyperparameter entry of a trained agent on ``env_id``: the file's (``hyperparams``, or
+    the packaged ``hyperparams/<name>.yml``), then ``overrides``."""
+    from agents.hyperparams import load_hyperparams
+    from experiments.data import hyperparams_file
 
-    return {
-        **load_hyperparams(agent.name, env_id, agent.hyperparams),
-        **dict(agent.overrides),
-    }
+    file = agent.hyperparams if agent.hyperparams is not None else hyperparams_file(agent.name)
+    return {**load_hyperparams(file, env_id), **dict(agent.overrides)}
 
 
 @dataclass(frozen=True)
@@ -190,7 +191,7 @@ def _int(value: Any, where: str, key: str, minimum: int = 0) -> int:
 
 def _check_hyperparams(agent: AgentSpec, env_id: str, where: str) -> None:
     """Parse the agent's entry on ``env_id`` as training would (the safe parser, no code run)."""
-    from agents.sb3_agents import preprocess_hyperparams
+    from agents.hyperparams import preprocess_hyperparams
 
     entry = hyperparams_entry(agent, env_id)
     try:
@@ -294,6 +295,14 @@ def _agent(raw: Any, where: str, i: int) -> AgentSpec:
     _require("/" not in label and label not in (".", ".."), at, f"'label' {label!r} names a path")
     kwargs = raw.get("kwargs") or {}
     _require(isinstance(kwargs, dict), at, "'kwargs' must be a mapping")
+    options = {option.name for option in agent_entry(name).options}
+    unknown = set(kwargs) - options
+    _require(
+        not unknown,
+        at,
+        f"unknown kwargs {sorted(unknown)} of agent {name!r} "
+        f"(options: {', '.join(sorted(options)) or 'none'})",
+    )
     trained = name in SB3_ALGOS
     seeds_raw = raw.get("seeds", [0] if trained else [])
     _require(isinstance(seeds_raw, list), at, "'seeds' must be a list")

@@ -97,7 +97,8 @@ def write_failures(out: Path, failures: Sequence[Mapping[str, str]]) -> None:
 
 
 def wall_note(sessions: Sequence[Mapping[str, Any]]) -> str:
-    """``"12.3 min over 2 sessions (1 interrupted) with --jobs [2]"``, or ``""`` without sessions."""
+    """``"12.3 min over 2 sessions (1 interrupted) with --jobs [2]"`` (seconds under a minute), or
+    ``""`` without sessions."""
     if not sessions:
         return ""
     seconds = float(sum(float(s.get("seconds", 0.0)) for s in sessions))
@@ -105,7 +106,8 @@ def wall_note(sessions: Sequence[Mapping[str, Any]]) -> str:
     backends = sorted({str(s.get("backend", "local")) for s in sessions})
     interrupted = sum(not s.get("finished", True) for s in sessions)
     n = len(sessions)
-    note = f"{seconds / 60:.1f} min over {n} session{'s' if n != 1 else ''}"
+    took = f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.1f} s"
+    note = f"{took} over {n} session{'s' if n != 1 else ''}"
     if interrupted:
         note += f" ({interrupted} interrupted)"
     note += f" with --jobs {jobs}"

@@ -34,6 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--list-configs", action="store_true", help="print the packaged configurations and exit"
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: write the tables and plots from the cells already in --out",
+    )
 
 
 def run_from_args(args: argparse.Namespace) -> int:
@@ -55,10 +60,16 @@ def run_from_args(args: argparse.Namespace) -> int:
 
     config = load_config(args.config)
     out = Path(args.out) if args.out else Path("experiments/results/robustness") / config.name
-    summary = run_battery(config, out, jobs=args.jobs, progress=not args.no_progress)
+    summary = run_battery(
+        config,
+        out,
+        jobs=args.jobs,
+        progress=not args.no_progress,
+        report_only=getattr(args, "report_only", False),
+    )
     print(
         f"robustness {config.name}: {summary['cells']} cells ({summary['ran']} run, "
-        f"{summary['skipped']} already done, {summary['failed']} failed) in "
+        f"{summary['skipped']} done, {summary['failed']} failed, {summary['missing']} missing) in "
         f"{summary['seconds']:.1f} s -> {out / 'robustness.md'}"
     )
     return 1 if summary["failed"] else 0

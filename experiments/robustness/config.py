@@ -178,6 +178,8 @@ class AgentSpec:
         kwargs: Agent options (``epsilon`` for scripted, ...).
         episodes: Episodes per cell (default: the configuration's).
         runs: For trained agents: the folder holding ``<env id>/seed_*/`` runs.
+        exclude: ``(kind, size)`` pairs of the grid this agent does not run (its score is then
+            the mean over the cells it ran; the tables say how many).
     """
 
     name: str
@@ -185,6 +187,7 @@ class AgentSpec:
     kwargs: tuple[tuple[str, Any], ...] = ()
     episodes: int | None = None
     runs: str | None = None
+    exclude: tuple[tuple[str, float], ...] = ()
 
     @property
     def trained(self) -> bool:
@@ -213,7 +216,7 @@ def _seed_key(name: str) -> tuple[int, str]:
 def _agent(i: int, value: Any) -> AgentSpec:
     where = f"agents[{i}]"
     spec = _mapping(where, value)
-    _check_keys(where, spec, ("name", "label", "kwargs", "episodes", "runs"))
+    _check_keys(where, spec, ("name", "label", "kwargs", "episodes", "runs", "exclude"))
     name = spec.get("name")
     known = (*_AGENTS_UNTRAINED, *_AGENTS_TRAINED)
     if name not in known:
@@ -231,7 +234,19 @@ def _agent(i: int, value: Any) -> AgentSpec:
             raise ConfigError(f"{where}.runs: agent {name!r} needs the folder of its trained runs")
     elif runs is not None:
         raise ConfigError(f"{where}.runs: only trained agents take runs, not {name!r}")
-    return AgentSpec(str(name), label, tuple(sorted(kwargs.items())), episodes, runs)
+    exclude: list[tuple[str, float]] = []
+    for kind, sizes in _mapping(f"{where}.exclude", spec.get("exclude")).items():
+        if kind not in KINDS:
+            raise ConfigError(
+                f"{where}.exclude: unknown perturbation kind {kind!r}; known: {', '.join(KINDS)}"
+            )
+        if not isinstance(sizes, list):
+            raise ConfigError(f"{where}.exclude.{kind} must be a list of sizes, got {sizes!r}")
+        for j, size in enumerate(sizes):
+            exclude.append((kind, _number(f"{where}.exclude.{kind}[{j}]", size)))
+    return AgentSpec(
+        str(name), label, tuple(sorted(kwargs.items())), episodes, runs, tuple(exclude)
+    )
 
 
 @dataclass(frozen=True)
@@ -317,6 +332,8 @@ class RobustnessConfig:
                 seen_nominal = False
                 for p in self.perturbations:
                     for size in p.sizes:
+                        if (p.kind, size) in agent.exclude:
+                            continue
                         nominal = p.is_nominal(size)
                         if nominal and seen_nominal:
                             continue

@@ -57,6 +57,7 @@ def run_battery(
     root: str | os.PathLike[str] | None = None,
     progress: bool = True,
     reps: int = 10_000,
+    report_only: bool = False,
 ) -> dict[str, Any]:
     """Run every pending cell of ``config`` into ``out`` and write the tables and plots.
 
@@ -68,6 +69,7 @@ def run_battery(
             directory when it holds them, else the checkout of this package).
         progress: Show a progress bar on stderr.
         reps: Bootstrap replicates of the intervals.
+        report_only: Run nothing; write the tables and plots from the cells already done.
 
     Returns:
         ``{"cells", "ran", "skipped", "failed", "seconds"}``; the failures are also in
@@ -83,6 +85,13 @@ def run_battery(
     base = Path(root) if root is not None else _runs_root(config)
     cells = config.cells(base)
     todo = pending_cells(cells, out)
+    from .tables import write_outputs
+
+    if report_only:
+        write_outputs(config, cells, out, reps=reps)
+        done = len(cells) - len(todo)
+        return {"config": config.name, "cells": len(cells), "ran": 0, "skipped": done,
+                "failed": 0, "missing": len(todo), "seconds": 0.0, "jobs": jobs}  # fmt: skip
     atomic_write_text(out / "config.yaml", yaml.safe_dump(config.raw, sort_keys=False))
     start = time.perf_counter()
     failures: dict[str, str] = {}
@@ -90,14 +99,13 @@ def run_battery(
     seconds = time.perf_counter() - start
     from agents.provenance import environment_info
 
-    from .tables import write_outputs
-
     summary = {
         "config": config.name,
         "cells": len(cells),
         "ran": len(todo) - len(failures),
         "skipped": len(cells) - len(todo),
         "failed": len(failures),
+        "missing": len(failures),
         "seconds": seconds,
         "jobs": jobs,
     }
@@ -158,8 +166,8 @@ def _run(
 
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            # the slowest cells first, so the pool does not end on one long straggler
-            ordered = sorted(todo, key=lambda s: s.agent.name != "mpc")
+            # the cheap agents first: an interrupted run has their whole grid
+            ordered = sorted(todo, key=lambda s: s.agent.name == "mpc")
             futures = {pool.submit(execute_cell, s, str(out), tolerance): s for s in ordered}
             for future in as_completed(futures):
                 try:

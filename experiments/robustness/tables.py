@@ -108,7 +108,8 @@ def grid_rows(
 
 
 def scores(rows: Sequence[dict[str, Any]]) -> dict[tuple[str, str], dict[str, float]]:
-    """``(id, agent) -> {"score": mean success over the grid, <kind>: mean over its sizes}``."""
+    """``(id, agent) -> {"score": mean success over the grid, "cells": rows behind it,
+    <kind>: mean over its sizes}``."""
     out: dict[tuple[str, str], dict[str, float]] = {}
     groups: dict[tuple[str, str], dict[str, list[float]]] = {}
     for r in rows:
@@ -116,7 +117,7 @@ def scores(rows: Sequence[dict[str, Any]]) -> dict[tuple[str, str], dict[str, fl
         by_kind.setdefault(r["kind"], []).append(float(r["success"]))
     for key, by_kind in groups.items():
         everything = [x for values in by_kind.values() for x in values]
-        entry = {"score": float(np.mean(everything))}
+        entry = {"score": float(np.mean(everything)), "cells": float(len(everything))}
         for kind, values in by_kind.items():
             entry[kind] = float(np.mean(values))
         out[key] = entry
@@ -145,7 +146,8 @@ def markdown(config: RobustnessConfig, rows: Sequence[dict[str, Any]]) -> str:
         "the fraction with its 95% Wilson interval. Final speed error, control effort "
         "(integral of `|u|^2 dt`) and peak force: median [95% bootstrap interval] over the "
         "cell's episodes. Score: mean success over the grid (RealAIGym's robustness score, "
-        "0 to 1).",
+        "0 to 1; `cells`: the grid rows behind it, fewer where a config excludes cells or a cell "
+        "has not run).",
         "",
         "Perturbation sizes:",
         "",
@@ -155,15 +157,18 @@ def markdown(config: RobustnessConfig, rows: Sequence[dict[str, Any]]) -> str:
     kinds = [p.kind for p in config.perturbations]
     table = scores(rows)
     env_ids = list(dict.fromkeys(r["env_id"] for r in rows))
-    lines += ["", "## Scores", "", "| id | agent | score | " + " | ".join(kinds) + " |"]
-    lines.append("|" + "---|" * (3 + len(kinds)))
+    lines += ["", "## Scores", "", "| id | agent | score | cells | " + " | ".join(kinds) + " |"]
+    lines.append("|" + "---|" * (4 + len(kinds)))
     for env_id in env_ids:
         for agent in config.agents:
             entry = table.get((env_id, agent.label))
             if entry is None:
                 continue
             per_kind = " | ".join(_fmt(entry.get(k, math.nan), 2) for k in kinds)
-            lines.append(f"| {env_id} | {agent.label} | {entry['score']:.2f} | {per_kind} |")
+            count = int(entry["cells"])
+            lines.append(
+                f"| {env_id} | {agent.label} | {entry['score']:.2f} | {count} | {per_kind} |"
+            )
     for env_id in env_ids:
         lines += ["", f"## {env_id}", ""]
         for kind in kinds:

@@ -381,3 +381,32 @@ def test_human_render_headless_subprocess_without_warnings():
     out = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stderr.strip() == "", out.stderr
+
+
+# ------------------------------------------------------------------- the pose error reference
+@pytest.mark.parametrize("env_id", IDS)
+def test_kernel_pose_error_equals_the_numpy_reference(env_id):
+    """The compiled kernel's pose observation is releq_gym.mechanics.pose.pose_error of
+    g_ref^{-1} g, over random states (perturbed resets and random actions)."""
+    from releq_gym.mechanics.pose import pose_cost, pose_error, relative_pose
+
+    env = gym.make(env_id, perturbation=1.0, max_force=3.0).unwrapped
+    G, xi_re = env.system.group, env.system.xi_re
+    rng = np.random.default_rng(0)
+    checked = 0
+    for seed in range(20):
+        _, info = env.reset(seed=seed, options={"g": G.exp(rng.uniform(-2, 2, 3))})
+        for _ in range(30):
+            h = relative_pose(G, info["g_ref"], info["g"])
+            expected = pose_error(G, xi_re, h)
+            np.testing.assert_allclose(info["pose_error"], expected, rtol=0, atol=1e-12)
+            e = info["pose_error"]
+            if np.linalg.norm(e) < 0.1:  # the surrogate has the same second-order term
+                assert pose_cost(G, xi_re, h) == pytest.approx(e @ e, rel=0.02, abs=1e-12)
+            checked += 1
+            _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2))
+            if terminated or truncated:
+                break
+    assert checked > 200
+    with pytest.raises(NotImplementedError, match="xi_re"):
+        pose_error(G, [1.0, 0.0, 0.0], np.eye(3))

@@ -359,3 +359,85 @@ def test_core_works_without_stable_baselines3():
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["False", "False"]
+
+
+# ---------------------------------------------------------------------------- SB3's signature
+def test_make_vec_env_takes_sb3_signature():
+    """env_kwargs, vec_env_cls, wrapper_class, start_index, vec_env_kwargs as in SB3's."""
+    env_id = OUR_IDS[0]
+    kwargs = {"max_episode_steps": 7, "duration": 1.0}
+    ours = make_vec_env(env_id, 2, 5, 0, None, None, kwargs)  # positional, as SB3's
+    assert isinstance(ours, VecEnvAdapter) and ours.get_attr("max_episode_steps") == [7, 7]
+    dummy = make_vec_env(env_id, 2, seed=5, env_kwargs=kwargs, vec_env_cls=DummyVecEnv)
+    assert isinstance(dummy, DummyVecEnv)  # SB3's own path
+    first = sb3_make_vec_env(env_id, 2, seed=5, env_kwargs=kwargs).reset()
+    np.testing.assert_allclose(ours.reset(), first, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(dummy.reset(), first)
+    same = make_vec_env(env_id, 2, seed=5, env_kwargs=kwargs, vec_env_cls=VecEnvAdapter,
+                        vec_env_kwargs={"info_keys": ("speed",)})  # fmt: skip
+    same.reset()
+    assert set(same.step(np.zeros((2, 2), np.float32))[3][0]) == {"speed", "TimeLimit.truncated"}
+    wrapped = make_vec_env(env_id, 2, seed=5, env_kwargs=kwargs,
+                           wrapper_class=gym.wrappers.ClipReward,
+                           wrapper_kwargs={"min_reward": -1e-9, "max_reward": 0.0})  # fmt: skip
+    assert type(wrapped.venv).__name__ == "SyncVectorEnv"
+    wrapped.reset()
+    _, rewards, _, _ = wrapped.step(np.ones((2, 2), np.float32))
+    assert np.all(rewards >= -1e-9)
+    shifted = make_vec_env(env_id, 2, seed=5, start_index=3, env_kwargs=kwargs)
+    again = make_vec_env(env_id, 2, seed=5, env_kwargs=kwargs)
+    np.testing.assert_array_equal(shifted.reset(), again.reset())  # start_index: action space
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"n_envs": "2"}, TypeError, "n_envs"),
+        ({"n_envs": 0}, ValueError, "n_envs"),
+        ({"seed": -1}, ValueError, "seed"),
+        ({"seed": "1"}, TypeError, "seed"),
+        ({"start_index": -2}, ValueError, "start_index"),
+        ({"env_kwargs": "duration=1"}, TypeError, "env_kwargs"),
+        ({"env_kwargs": {"duration": 1.0}, "duration": 2.0}, ValueError, "env_kwargs"),
+        ({"vec_env_cls": dict}, TypeError, "vec_env_cls"),
+        ({"vec_env_kwargs": {"start_method": "spawn"}}, ValueError, "vec_env_kwargs"),
+        ({"monitor_dir": "/tmp/x"}, ValueError, "monitor_dir"),
+        ({"monitor_kwargs": {"info_keywords": ("speed",)}}, ValueError, "monitor_kwargs"),
+        ({"wrapper_kwargs": {"a": 1}}, ValueError, "wrapper_kwargs"),
+        ({"wrapper_class": 3}, TypeError, "wrapper_class"),
+        (
+            {"wrapper_class": gym.wrappers.ClipReward, "vectorization_mode": "vector_entry_point"},
+            ValueError,
+            "wrapper_class",
+        ),  # fmt: skip
+    ],
+)
+def test_make_vec_env_bad_arguments_are_named(kwargs, error, match):
+    kwargs = {"n_envs": 2, **kwargs}
+    with pytest.raises(error, match=match):
+        make_vec_env(OUR_IDS[0], **kwargs)
+    with pytest.raises(TypeError, match="env_id"):
+        make_vec_env(lambda: gym.make(OUR_IDS[0]))
+
+
+@pytest.mark.parametrize("env_id", OUR_IDS)
+@pytest.mark.parametrize("n_envs", [1, 2, 3, 8])
+def test_speed_control_policy_with_evaluate_policy_on_our_vec_env(env_id, n_envs):
+    """SpeedControlPolicy + evaluate_policy: the same returns on releq_gym.sb3.make_vec_env as on
+    SB3's own make_vec_env (DummyVecEnv over Monitor), for 1 to 8 envs."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from agents.speed_control import SpeedControlPolicy
+
+    kwargs = {"duration": 4 * np.pi}  # one primitive: 128 steps per episode
+    episodes = 2 * n_envs
+    results = []
+    for maker in (make_vec_env, sb3_make_vec_env):
+        venv = maker(env_id, n_envs=n_envs, seed=11, env_kwargs=kwargs)
+        returns, lengths = evaluate_policy(
+            SpeedControlPolicy(venv), venv, n_eval_episodes=episodes, return_episode_rewards=True
+        )
+        assert len(returns) == episodes and set(lengths) == {128}
+        results.append(returns)
+    np.testing.assert_allclose(results[0], results[1], rtol=1e-9, atol=1e-9)
+    assert max(results[0]) < 0.0

@@ -32,6 +32,8 @@ import argparse
 import csv
 import io
 import json
+import os
+import platform
 import shutil
 import tempfile
 import time
@@ -135,6 +137,7 @@ def objective(
 
     hyperparams = sample_ppo_params(trial, n_envs=n_envs)
     trial.set_user_attr("hyperparams", hyperparams)
+    trial.set_user_attr("worker", f"{platform.node()}:{os.getpid()}")  # who ran it
     eval_freq = max(1, timesteps // n_evaluations)
     step = {"i": 0}
     last = {"value": float("nan")}

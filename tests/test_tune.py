@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
+import sys
 from pathlib import Path
 
 import pytest
@@ -80,3 +81,96 @@ def test_report_only_needs_a_stored_study(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as error:
         main(["--env", ENV, "--out", str(tmp_path), "--report-only"])
     assert error.value.code == 2
+
+
+# ------------------------------------------------------------------------- shared storage
+@pytest.mark.slow
+def test_two_workers_share_one_journal_study(tmp_path: Path) -> None:
+    """``--storage FILE --n-workers 2``: two processes run one study; every trial is recorded
+    once, both workers ran trials, and the report covers the whole study."""
+    from experiments.tune import main
+
+    journal = tmp_path / "shared" / "study.log"
+    out = tmp_path / "report"
+    argv = [
+        "--env", ENV, "--trials", "4", "--timesteps", "256", "--evaluations", "1",
+        "--eval-episodes", "1", "--n-envs", "2", "--env-kwargs", f"duration:{8 * math.pi}",
+        "--storage", str(journal), "--study-name", "shared", "--n-workers", "2", "--out", str(out),
+    ]  # fmt: skip
+    assert main(argv) == 0
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    study = optuna.load_study(
+        study_name="shared", storage=JournalStorage(JournalFileBackend(str(journal)))
+    )
+    assert sorted(t.number for t in study.trials) == [0, 1, 2, 3]
+    assert {t.state.name for t in study.trials} <= {"COMPLETE", "PRUNED"}
+    assert len({t.user_attrs["worker"] for t in study.trials}) == 2
+    summary = json.loads((out / f"summary_{ENV}.json").read_text())
+    assert summary["trials"] == 4
+    rows = (out / f"trials_{ENV}.csv").read_text().strip().splitlines()
+    assert len(rows) == 5
+    # another command joining the same study adds its trials to it
+    assert (
+        main([*argv[:2], *argv[4:-4], "--trials", "1", "--n-workers", "1", "--out", str(out)]) == 0
+    )
+    again = optuna.load_study(
+        study_name="shared", storage=JournalStorage(JournalFileBackend(str(journal)))
+    )
+    assert sorted(t.number for t in again.trials) == [0, 1, 2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    ("storage", "words"),
+    [
+        ("sqlite:////nonexistent-folder/x/study.db", ("cannot open the database",)),
+        ("nosuchdialect://host/db", ("cannot open the database",)),
+        ("postgresql://user@127.0.0.1:1/db", ("cannot open the database",)),
+        ("/proc/no/such/study.log", ("cannot open the journal file",)),
+    ],
+    ids=["sqlite-missing-folder", "unknown-dialect", "postgres-unreachable", "journal-unwritable"],
+)
+def test_storage_that_cannot_be_opened(
+    tmp_path: Path, storage: str, words: tuple[str, ...]
+) -> None:
+    from agents.errors import ConfigError
+    from experiments.tune import main, open_storage
+
+    with pytest.raises(ConfigError) as error:
+        open_storage(storage)
+    assert f"--storage {storage!r}" in str(error.value)
+    for word in words:
+        assert word in str(error.value)
+    with pytest.raises(SystemExit) as exit_:
+        main(["--env", ENV, "--trials", "1", "--storage", storage, "--out", str(tmp_path)])
+    assert exit_.value.code == 2
+
+
+def test_bad_tune_flags(tmp_path: Path) -> None:
+    import argparse
+
+    from agents.errors import ConfigError
+    from experiments.tune import add_arguments, run_from_args
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    for argv, word in [
+        (["--env", ENV, "--n-workers", "0"], "--n-workers"),
+        (["--env", ENV, "--trials", "0"], "--trials"),
+        (["--env", "ReleqNothing-v0"], "--env 'ReleqNothing-v0'"),
+        (["--env", ENV, "--env-kwargs", "duration"], "--env-kwargs"),
+        (["--env", ENV, "--report-only", "--storage", str(tmp_path / "j.log"),
+          "--study-name", "absent"], "--study-name 'absent'"),
+    ]:  # fmt: skip
+        with pytest.raises(ConfigError, match=word):
+            run_from_args(parser.parse_args([*argv, "--out", str(tmp_path)]))
+
+
+def test_missing_optuna_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    from agents.errors import ConfigError
+    from experiments.tune import open_storage
+
+    monkeypatch.setitem(sys.modules, "optuna", None)
+    with pytest.raises(ConfigError, match=r'pip install "releq_gym\[train\]"'):
+        open_storage("study.log")

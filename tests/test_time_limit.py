@@ -97,10 +97,10 @@ def test_termination_charge_uses_the_limit(env_id):
     for steps in (1000, 3000):
         env = gym.make(env_id, max_episode_steps=steps)
         env.reset(seed=0)
-        for k in range(1, steps + 1):
+        k, terminated = 0, False
+        while not terminated and k < steps:
             _, _, terminated, _, info = env.step(np.array([1.0, 0.0], np.float32))
-            if terminated:
-                break
+            k += 1
         assert terminated
         w = env.unwrapped.reward_weights
         rate = sum(w[t] * info["cost_" + t] for t in ("speed", "transverse", "pose", "force"))

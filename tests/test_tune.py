@@ -7,6 +7,7 @@ import math
 import sqlite3
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 import yaml
@@ -51,7 +52,7 @@ def test_sampled_entry_is_a_valid_zoo_entry(use_sde: bool, n_steps: int, batch_s
 
 def test_study_runs_reports_and_resumes(tmp_path: Path) -> None:
     short = {"duration": 8 * math.pi}  # 256-step episodes
-    kwargs = dict(n_evaluations=1, eval_episodes=1, env_kwargs=short, n_envs=2)
+    kwargs: dict[str, Any] = dict(n_evaluations=1, eval_episodes=1, env_kwargs=short, n_envs=2)
     study = run_study(ENV, trials=2, timesteps=512, out=tmp_path, **kwargs)
     assert len(study.trials) == 2
     summary = json.loads((tmp_path / f"summary_{ENV}.json").read_text())

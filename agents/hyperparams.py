@@ -148,9 +148,7 @@ def _positive_int(params: dict[str, Any], key: str, default: int) -> int:
 
 def _schedule(key: str, value: str) -> LinearSchedule:
     if not value.startswith("lin_"):
-        raise ConfigError(
-            f"hyperparameter {key!r}: expected a number or 'lin_<x>', got {value!r}"
-        )
+        raise ConfigError(f"hyperparameter {key!r}: expected a number or 'lin_<x>', got {value!r}")
     try:
         initial = float(value[4:])
     except ValueError:

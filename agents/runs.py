@@ -205,13 +205,14 @@ class TrainingRun:
                 continue
             if isinstance(old, dict) and isinstance(value, dict):
                 keys = sorted(k for k in set(old) | set(value) if old.get(k) != value.get(k))
-                differences.append(f"{key} ({', '.join(map(str, keys))})")
+                detail = f"keys {', '.join(map(str, keys))}"
             else:
-                differences.append(f"{key} (saved {old!r}, given {value!r})")
+                detail = f"saved {old!r}, given {value!r}"
+            differences.append(f"{key} differs from its config.yml ({detail})")
         if differences:
             raise ConfigError(
-                f"cannot resume {self.out_dir}: {'; '.join(differences)} differ from its "
-                "config.yml; use the run's settings or choose another --out"
+                f"cannot resume {self.out_dir}: {'; '.join(differences)}; use the run's settings "
+                "or choose another --out"
             )
 
     # -- status

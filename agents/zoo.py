@@ -50,7 +50,9 @@ class _ZooLoader(yaml.SafeLoader):
 
 def _ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
     if not isinstance(node, yaml.SequenceNode) or len(node.value) != 1:
-        raise yaml.constructor.ConstructorError(None, None, "malformed OrderedDict", node.start_mark)
+        raise yaml.constructor.ConstructorError(
+            None, None, "malformed OrderedDict", node.start_mark
+        )
     pairs = loader.construct_sequence(node.value[0], deep=True)
     out: dict[Any, Any] = {}
     for pair in pairs:
@@ -120,9 +122,7 @@ def zoo_run_env(directory: Path, env_id: str | None = None) -> str | None:
     return names[0] if len(names) == 1 else None
 
 
-def find_zoo_model(
-    folder: Path, algo: str | None, env_id: str | None
-) -> tuple[Path, Path] | None:
+def find_zoo_model(folder: Path, algo: str | None, env_id: str | None) -> tuple[Path, Path] | None:
     """A zoo model under ``folder``: the run itself, ``<folder>/<algo>/`` or ``<folder>`` as a log
     folder (the latest ``<env_id>_<n>``, as ``rl_zoo3.enjoy`` picks it).
 

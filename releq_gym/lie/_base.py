@@ -36,40 +36,62 @@ class MatrixLieGroup(abc.ABC):
     #: Integer that selects this group's closed forms in compiled kernels (one per group).
     kernel_code: ClassVar[int]
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def hat(xi: Array) -> Array:
+    def hat(cls, xi: Array) -> Array:
         """Coordinates -> Lie algebra matrix. Inverse of :meth:`vee`."""
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def vee(X: Array) -> Array:
+    def vee(cls, X: Array) -> Array:
         """Lie algebra matrix -> coordinates. Inverse of :meth:`hat`."""
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def exp(xi: Array) -> Array:
+    def exp(cls, xi: Array) -> Array:
         """Exponential map, closed form: ``exp(xi) == scipy.linalg.expm(hat(xi))``."""
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def log(g: Array) -> Array:
+    def log(cls, g: Array) -> Array:
         """Logarithm, the inverse of :meth:`exp` on its principal domain: ``exp(log(g)) == g``."""
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def Ad(g: Array) -> Array:
+    def Ad(cls, g: Array) -> Array:
         """Adjoint representation: ``Ad(g) @ xi == vee(g hat(xi) g^-1)``."""
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def ad(xi: Array) -> Array:
+    def ad(cls, xi: Array) -> Array:
         """Adjoint of the algebra: ``ad(xi) @ eta == [xi, eta]``."""
 
-    @staticmethod
+    @classmethod
     @abc.abstractmethod
-    def inverse(g: Array) -> Array:
+    def inverse(cls, g: Array) -> Array:
         """Group inverse (closed form): ``g @ inverse(g) == identity()``."""
+
+    @classmethod
+    def coordinates(cls, xi: object, name: str = "xi") -> Array:
+        """``xi`` as a float vector of length ``dim``; ``ValueError`` naming ``name`` otherwise."""
+        array = np.asarray(xi, dtype=float)
+        if array.shape != (cls.dim,):
+            raise ValueError(
+                f"{name} must be a vector of {cls.dim} Lie algebra coordinates for {cls.name}, "
+                f"got shape {array.shape}"
+            )
+        return array
+
+    @classmethod
+    def matrix(cls, g: object, name: str = "g") -> Array:
+        """``g`` as a float ``(k, k)`` matrix; ``ValueError`` naming ``name`` otherwise."""
+        array = np.asarray(g, dtype=float)
+        if array.shape != (cls.matrix_dim, cls.matrix_dim):
+            k = cls.matrix_dim
+            raise ValueError(
+                f"{name} must be a ({k}, {k}) matrix for {cls.name}, got shape {array.shape}"
+            )
+        return array
 
     @classmethod
     def identity(cls) -> Array:

@@ -37,27 +37,27 @@ class SE2(MatrixLieGroup):
     rotation_dim = 2
     kernel_code = 1
 
-    @staticmethod
-    def hat(xi: Array) -> Array:
-        w, v1, v2 = np.asarray(xi, dtype=float)
+    @classmethod
+    def hat(cls, xi: Array) -> Array:
+        w, v1, v2 = cls.coordinates(xi)
         return np.array([[0.0, -w, v1], [w, 0.0, v2], [0.0, 0.0, 0.0]])
 
-    @staticmethod
-    def vee(X: Array) -> Array:
-        X = np.asarray(X, dtype=float)
+    @classmethod
+    def vee(cls, X: Array) -> Array:
+        X = cls.matrix(X, "X")
         return np.array([X[1, 0], X[0, 2], X[1, 2]])
 
-    @staticmethod
-    def exp(xi: Array) -> Array:
-        w, v1, v2 = np.asarray(xi, dtype=float)
+    @classmethod
+    def exp(cls, xi: Array) -> Array:
+        w, v1, v2 = cls.coordinates(xi)
         s, c = _exp_coefficients(w)
         cw, sw = np.cos(w), np.sin(w)
         return np.array([[cw, -sw, s * v1 - c * v2], [sw, cw, c * v1 + s * v2], [0.0, 0.0, 1.0]])
 
-    @staticmethod
-    def log(g: Array) -> Array:
+    @classmethod
+    def log(cls, g: Array) -> Array:
         """``(omega, v1, v2)`` with ``omega`` in ``(-pi, pi]``."""
-        g = np.asarray(g, dtype=float)
+        g = cls.matrix(g)
         w = np.arctan2(g[1, 0], g[0, 0])
         half = w / 2.0
         if abs(w) < _SMALL:
@@ -67,21 +67,21 @@ class SE2(MatrixLieGroup):
         x, y = g[0, 2], g[1, 2]
         return np.array([w, a * x + half * y, -half * x + a * y])
 
-    @staticmethod
-    def Ad(g: Array) -> Array:
-        g = np.asarray(g, dtype=float)
+    @classmethod
+    def Ad(cls, g: Array) -> Array:
+        g = cls.matrix(g)
         return np.array(
             [[1.0, 0.0, 0.0], [g[1, 2], g[0, 0], g[0, 1]], [-g[0, 2], g[1, 0], g[1, 1]]]
         )
 
-    @staticmethod
-    def ad(xi: Array) -> Array:
-        w, v1, v2 = np.asarray(xi, dtype=float)
+    @classmethod
+    def ad(cls, xi: Array) -> Array:
+        w, v1, v2 = cls.coordinates(xi)
         return np.array([[0.0, 0.0, 0.0], [v2, 0.0, -w], [-v1, w, 0.0]])
 
-    @staticmethod
-    def inverse(g: Array) -> Array:
-        g = np.asarray(g, dtype=float)
+    @classmethod
+    def inverse(cls, g: Array) -> Array:
+        g = cls.matrix(g)
         R = g[:2, :2]
         out = np.eye(3)
         out[:2, :2] = R.T
@@ -96,7 +96,7 @@ class SE2(MatrixLieGroup):
         repeat the same rounding of ``cos``/``sin`` every step and drift off the group as
         ``N * ulp``; angle addition keeps ``|R^T R - I|`` at rounding level for any ``N``.
         """
-        g = np.asarray(g, dtype=float)
+        g = cls.matrix(g)
         E = cls.exp(xi)
         angle = np.arctan2(g[1, 0], g[0, 0]) + float(np.asarray(xi)[0])
         out = g @ E
@@ -107,7 +107,7 @@ class SE2(MatrixLieGroup):
     @classmethod
     def distance_from_group(cls, g: Array) -> float:
         """``max |R^T R - I|`` of the rotation block plus the deviation of the last row."""
-        g = np.asarray(g, dtype=float)
+        g = cls.matrix(g)
         R = g[:2, :2]
         return float(
             np.abs(R.T @ R - np.eye(2)).max()

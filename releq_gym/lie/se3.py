@@ -67,38 +67,38 @@ class SE3(MatrixLieGroup):
     rotation_dim = 3
     kernel_code = 2
 
-    @staticmethod
-    def hat(xi: Array) -> Array:
-        xi = np.asarray(xi, dtype=float)
+    @classmethod
+    def hat(cls, xi: Array) -> Array:
+        xi = cls.coordinates(xi)
         X = np.zeros((4, 4))
         X[:3, :3] = _skew(xi[:3])
         X[:3, 3] = xi[3:]
         return X
 
-    @staticmethod
-    def vee(X: Array) -> Array:
-        X = np.asarray(X, dtype=float)
+    @classmethod
+    def vee(cls, X: Array) -> Array:
+        X = cls.matrix(X, "X")
         return np.array([X[2, 1], X[0, 2], X[1, 0], X[0, 3], X[1, 3], X[2, 3]])
 
-    @staticmethod
-    def exp(xi: Array) -> Array:
-        xi = np.asarray(xi, dtype=float)
+    @classmethod
+    def exp(cls, xi: Array) -> Array:
+        xi = cls.coordinates(xi)
         w, v = xi[:3], xi[3:]
         g = np.eye(4)
         g[:3, :3] = SO3.exp(w)
         g[:3, 3] = _V(w) @ v
         return g
 
-    @staticmethod
-    def log(g: Array) -> Array:
+    @classmethod
+    def log(cls, g: Array) -> Array:
         """``(omega, v)`` with ``|omega| <= pi``; accurate near the identity and near ``pi``."""
-        g = np.asarray(g, dtype=float)
+        g = cls.matrix(g)
         w = SO3.log(g[:3, :3])
         return np.concatenate([w, _V_inv(w) @ g[:3, 3]])
 
-    @staticmethod
-    def Ad(g: Array) -> Array:
-        g = np.asarray(g, dtype=float)
+    @classmethod
+    def Ad(cls, g: Array) -> Array:
+        g = cls.matrix(g)
         R = g[:3, :3]
         out = np.zeros((6, 6))
         out[:3, :3] = R
@@ -106,9 +106,9 @@ class SE3(MatrixLieGroup):
         out[3:, :3] = _skew(g[:3, 3]) @ R
         return out
 
-    @staticmethod
-    def ad(xi: Array) -> Array:
-        xi = np.asarray(xi, dtype=float)
+    @classmethod
+    def ad(cls, xi: Array) -> Array:
+        xi = cls.coordinates(xi)
         W = _skew(xi[:3])
         out = np.zeros((6, 6))
         out[:3, :3] = W
@@ -116,9 +116,9 @@ class SE3(MatrixLieGroup):
         out[3:, :3] = _skew(xi[3:])
         return out
 
-    @staticmethod
-    def inverse(g: Array) -> Array:
-        g = np.asarray(g, dtype=float)
+    @classmethod
+    def inverse(cls, g: Array) -> Array:
+        g = cls.matrix(g)
         R = g[:3, :3]
         out = np.eye(4)
         out[:3, :3] = R.T
@@ -128,7 +128,7 @@ class SE3(MatrixLieGroup):
     @classmethod
     def distance_from_group(cls, g: Array) -> float:
         """``max |R^T R - I|`` of the rotation block, ``|det R - 1|`` and the last row's deviation."""
-        g = np.asarray(g, dtype=float)
+        g = cls.matrix(g)
         R = g[:3, :3]
         return float(
             np.abs(R.T @ R - np.eye(3)).max()

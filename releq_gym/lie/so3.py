@@ -31,18 +31,18 @@ class SO3(MatrixLieGroup):
     rotation_dim = 3
     kernel_code = 0
 
-    @staticmethod
-    def hat(xi: Array) -> Array:
-        return _skew(np.asarray(xi, dtype=float))
+    @classmethod
+    def hat(cls, xi: Array) -> Array:
+        return _skew(cls.coordinates(xi))
 
-    @staticmethod
-    def vee(X: Array) -> Array:
-        X = np.asarray(X, dtype=float)
+    @classmethod
+    def vee(cls, X: Array) -> Array:
+        X = cls.matrix(X, "X")
         return np.array([X[2, 1], X[0, 2], X[1, 0]])
 
-    @staticmethod
-    def exp(xi: Array) -> Array:
-        w = np.asarray(xi, dtype=float)
+    @classmethod
+    def exp(cls, xi: Array) -> Array:
+        w = cls.coordinates(xi)
         t2 = float(w @ w)
         t = np.sqrt(t2)
         if t < _SMALL:
@@ -54,10 +54,10 @@ class SO3(MatrixLieGroup):
         W = _skew(w)
         return np.eye(3) + a * W + b * (W @ W)
 
-    @staticmethod
-    def log(g: Array) -> Array:
+    @classmethod
+    def log(cls, g: Array) -> Array:
         """Rotation vector ``w`` with ``|w| <= pi``; accurate near the identity and near ``pi``."""
-        R = np.asarray(g, dtype=float)
+        R = cls.matrix(g)
         cos_t = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
         skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2.0
         sin_t = np.linalg.norm(skew)
@@ -76,20 +76,20 @@ class SO3(MatrixLieGroup):
             axis = -axis
         return axis * t
 
-    @staticmethod
-    def Ad(g: Array) -> Array:
-        return np.array(g, dtype=float)
+    @classmethod
+    def Ad(cls, g: Array) -> Array:
+        return cls.matrix(g).copy()
 
-    @staticmethod
-    def ad(xi: Array) -> Array:
-        return _skew(np.asarray(xi, dtype=float))
+    @classmethod
+    def ad(cls, xi: Array) -> Array:
+        return _skew(cls.coordinates(xi))
 
-    @staticmethod
-    def inverse(g: Array) -> Array:
-        return np.asarray(g, dtype=float).T.copy()
+    @classmethod
+    def inverse(cls, g: Array) -> Array:
+        return cls.matrix(g).T.copy()
 
     @classmethod
     def distance_from_group(cls, g: Array) -> float:
         """``max |R^T R - I|`` plus ``|det R - 1|``."""
-        R = np.asarray(g, dtype=float)
+        R = cls.matrix(g)
         return float(np.abs(R.T @ R - np.eye(3)).max() + abs(np.linalg.det(R) - 1.0))

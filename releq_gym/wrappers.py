@@ -40,8 +40,9 @@ terms: these are the true values, from which the evaluation loop computes its me
 read ``env.unwrapped.controller_state()`` directly (:class:`agents.speed_control.SpeedControlPolicy`
 for SB3's ``evaluate_policy``) bypass every wrapper and see the exact state.
 
-The layout of the observation is ``xi = obs[0:n]``, ``target = obs[n]``, ``phase = obs[n+1:n+3]``,
-``pose = obs[n+3:]`` with ``n = env.unwrapped.system.n`` (the environments' documented layout).
+The layout of the observation is the environment's ``observation_layout`` (``xi = obs[0:n]``,
+``target = obs[n]``, ``phase = obs[n+1:n+3]``, ``pose = obs[n+3:]`` with
+``n = env.unwrapped.system.n``).
 """
 
 from __future__ import annotations
@@ -80,8 +81,9 @@ _TAGS = {
 def observation_layout(env: gym.Env[Any, Any]) -> dict[str, slice]:
     """The slices of the observation groups of a releq_gym environment.
 
-    ``xi = [0, n)``, ``target = [n, n + 1)``, ``phase = [n + 1, n + 3)``, ``pose = [n + 3, dim)``
-    with ``n = env.unwrapped.system.n``.
+    The environment's own ``observation_layout`` when it has one, else ``xi = [0, n)``,
+    ``target = [n, n + 1)``, ``phase = [n + 1, n + 3)``, ``pose = [n + 3, 2 n + 2)`` with
+    ``n = env.unwrapped.system.n``.
 
     Raises:
         TypeError: If ``env`` is not a releq_gym environment (no ``system`` or a non-flat Box
@@ -99,6 +101,9 @@ def observation_layout(env: gym.Env[Any, Any]) -> dict[str, slice]:
         raise TypeError(
             f"env's observation has {space.shape[0]} components, expected 2 n + 2 = {2 * n + 2}"
         )
+    own = getattr(base, "observation_layout", None)
+    if isinstance(own, Mapping) and all(isinstance(own.get(g), slice) for g in OBSERVATION_GROUPS):
+        return {g: own[g] for g in OBSERVATION_GROUPS}
     return {
         "xi": slice(0, n),
         "target": slice(n, n + 1),

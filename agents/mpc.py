@@ -15,11 +15,10 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
       propagating ``h(0) = g_ref^{-1} g(0)`` with eq. (1) gives the right class at every time.
       Entries of ``h`` are integrated with RK4, which leaves the group by ``O(dt^5)`` per step:
       negligible over one horizon, and ``h`` is re-measured at every re-plan.
-    * Transverse pose error, smooth surrogates with the same second-order term as the
-      environment's ``|pose error|^2``:
-      SO(3): ``|h^T n - n|^2 = 2 (1 - cos tilt)`` with ``n = xi_re / |xi_re|`` (the spin axis);
-      SE(2) (``xi_re`` a translation along the unit body direction ``d``):
-      ``2 (1 - cos heading) + (d_perp . p)^2`` with ``p`` the position part of ``h``.
+    * Transverse pose error: :func:`releq_gym.mechanics.pose.pose_cost`, the smooth surrogate with
+      the same second-order term as the environment's ``|pose error|^2`` (the one pose error of
+      :mod:`releq_gym.mechanics.pose`; the same function builds the NumPy and the CasADi cost):
+      SO(3): ``|h^T e3 - e3|^2 = 2 (1 - cos tilt)``; SE(2): ``2 (1 - cos heading) + offset^2``.
     * Discretisation: direct multiple shooting on a grid of ``steps_per_interval`` environment
       control steps (piecewise-constant action per interval, a coarser grid than the environment
       when ``steps_per_interval > 1``), each environment step integrated with ``rk4_substeps``
@@ -76,14 +75,40 @@ from typing import Any
 
 import numpy as np
 
+from releq_gym.mechanics import MechanicalSystem
+from releq_gym.mechanics.pose import pose_cost
+
+from .errors import ConfigError
+from .speed_control import releq_attributes
+
 try:  # CasADi is the optional ``mpc`` extra.
     import casadi as ca
 except ImportError:  # pragma: no cover - exercised only without the extra
     ca = None
 
-__all__ = ["MPCAgent", "DEFAULT_CONFIG", "load_config", "default_config_path"]
+__all__ = ["DEFAULT_CONFIG", "MPCAgent", "load_config", "transverse_pose_cost_numeric"]
 
-#: Defaults used when ``experiments/mpc.yml`` cannot be found; the YAML documents every key.
+#: The MPC settings: the one set of defaults (a YAML file or a mapping overrides keys of it).
+#:
+#: * ``steps_per_interval``: one piecewise-constant action per this many environment control steps
+#:   (``dt = 2 pi / 64`` by default); ``rk4_substeps`` RK4 steps integrate each environment step.
+#: * ``horizon``: grid intervals in the horizon (25 x 4 steps x dt = 9.8 time units by default).
+#: * ``replan_every``: re-plan every this many environment steps (warm-started from the shifted
+#:   previous plan); at most ``steps_per_interval * horizon``.
+#: * ``fallback``: after a failed solve, ``"previous"`` keeps executing the previous plan (zero
+#:   once it runs out), ``"zero"`` applies zero force until the next successful solve.
+#: * ``cost.weights``: ``None`` (the environment's reward weights) or a mapping with ``w_speed``,
+#:   ``w_transverse``, ``w_pose``, ``w_force``; ``cost.scale``: multipliers on them (1: the MPC
+#:   minimises exactly the negative predicted reward); ``cost.terminal_time``: the state part of
+#:   the stage cost at the horizon's end held for this many time units (200 ~ the default episode,
+#:   ``64 pi``); ``cost.terminal_speed_weight``: extra terminal weight on ``(speed - target)^2``,
+#:   a soft terminal constraint (module docstring, Cost).
+#: * ``seed``: the initial guess when the warm start is (nearly) zero and
+#:   ``|speed - target| > speed_error_threshold``: ``amplitude * sin(frequency t + i pi / 2)``
+#:   (``u = 0`` is a stationary point of the NLP on the relative equilibrium).
+#: * ``solver``: IPOPT options; ``max_cpu_time`` / ``max_wall_time`` are limits per re-plan in
+#:   seconds (hitting one is a failed solve); ``warm_start_init_point: True`` also warm-starts the
+#:   multipliers with ``mu_init = 1e-4`` (halves the iterations at steady state, 4 -> 2).
 DEFAULT_CONFIG: dict[str, Any] = {
     "steps_per_interval": 4,
     "horizon": 25,
@@ -110,24 +135,11 @@ DEFAULT_CONFIG: dict[str, Any] = {
     },
 }
 
-#: Reward weights assumed when neither the environment nor the YAML provides them.
+#: Reward weights assumed when the YAML sets none and the environment has none.
 FALLBACK_WEIGHTS = {"w_speed": 1.0, "w_transverse": 0.1, "w_pose": 0.1, "w_force": 0.01}
+_WEIGHT_KEYS = tuple(FALLBACK_WEIGHTS)
 
 _SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
-
-
-def default_config_path() -> Path | None:
-    """Location of ``experiments/mpc.yml`` in the installed (or source) tree, or ``None``."""
-    try:
-        from importlib.resources import files
-
-        candidate = files("experiments").joinpath("mpc.yml")
-        if candidate.is_file():
-            return Path(str(candidate))
-    except Exception:  # noqa: BLE001 - namespace packages and zips vary; fall back to the path
-        pass
-    candidate = Path(__file__).resolve().parents[1] / "experiments" / "mpc.yml"
-    return candidate if candidate.is_file() else None
 
 
 def _merge(base: dict, override: Mapping) -> dict:
@@ -141,47 +153,130 @@ def _merge(base: dict, override: Mapping) -> dict:
 
 
 def load_config(config: str | Path | Mapping | None = None) -> dict[str, Any]:
-    """The MPC settings: defaults, then ``experiments/mpc.yml``, then ``config``.
+    """The MPC settings: :data:`DEFAULT_CONFIG`, overridden by ``config``.
 
     Args:
-        config: ``None`` (the packaged YAML), a path to a YAML file (replaces the packaged one), or
-            a mapping of overrides applied on top of the packaged YAML (nested keys merge, e.g.
-            ``{"horizon": 40, "solver": {"max_cpu_time": 0.5}}``).
+        config: ``None`` (the defaults), a path to a YAML file of overrides, or a mapping of
+            overrides (nested keys merge, e.g. ``{"horizon": 40, "solver": {"max_cpu_time": 0.5}}``).
 
     Returns:
-        The merged configuration dictionary.
+        The merged and validated configuration dictionary.
 
     Raises:
         FileNotFoundError: for a path that does not exist.
-        ValueError: for unknown top-level keys or invalid values.
+        ConfigError: (a ``ValueError``) for a file that is not YAML or not a mapping, unknown keys
+            or invalid values; the message names the file (or "MPC config") and the key.
     """
-    import yaml
-
-    merged = copy.deepcopy(DEFAULT_CONFIG)
+    where = "MPC config"
     if isinstance(config, (str, Path)):
+        import yaml
+
         path = Path(config)
+        where = f"MPC config {path}"
         if not path.is_file():
-            raise FileNotFoundError(f"MPC config {path} not found")
-        merged = _merge(merged, yaml.safe_load(path.read_text()) or {})
+            raise FileNotFoundError(f"{where} not found")
+        try:
+            loaded = yaml.safe_load(path.read_text())
+        except (yaml.YAMLError, UnicodeDecodeError) as error:
+            raise ConfigError(f"{where}: not valid YAML ({error})") from None
+        if loaded is None:
+            loaded = {}
+        if not isinstance(loaded, Mapping):
+            raise ConfigError(
+                f"{where}: must hold a mapping of settings, got {type(loaded).__name__}"
+            )
+        overrides: Mapping = loaded
+    elif config is None:
+        overrides = {}
+    elif isinstance(config, Mapping):
+        overrides = config
     else:
-        path = default_config_path()
-        if path is not None:
-            merged = _merge(merged, yaml.safe_load(path.read_text()) or {})
-        if config is not None:
-            merged = _merge(merged, config)
-    unknown = set(merged) - set(DEFAULT_CONFIG)
-    if unknown:
-        known = sorted(DEFAULT_CONFIG)
-        raise ValueError(f"unknown MPC config keys {sorted(unknown)}; known: {known}")
-    for key in ("steps_per_interval", "horizon", "rk4_substeps", "replan_every"):
-        value = merged[key]
-        if not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"MPC config {key} must be a positive integer, got {value!r}")
-    if merged["replan_every"] > merged["steps_per_interval"] * merged["horizon"]:
-        raise ValueError("replan_every must not exceed the horizon (steps_per_interval * horizon)")
-    if merged["fallback"] not in ("previous", "zero"):
-        raise ValueError(f"fallback must be 'previous' or 'zero', got {merged['fallback']!r}")
+        raise TypeError(f"config must be None, a YAML path or a mapping, got {config!r}")
+    _check_keys(where, overrides, DEFAULT_CONFIG, "")
+    merged = _merge(DEFAULT_CONFIG, overrides)
+    _check_values(where, merged)
     return merged
+
+
+def _check_keys(where: str, overrides: Mapping, defaults: Mapping, prefix: str) -> None:
+    unknown = [key for key in overrides if key not in defaults]
+    if unknown:
+        level = "top-level " if not prefix else f"{prefix.rstrip('.')} "
+        raise ConfigError(
+            f"{where}: unknown MPC config keys {sorted(map(str, unknown))} ({level}keys); "
+            f"known: {sorted(defaults)}"
+        )
+    for key, value in overrides.items():
+        default = defaults[key]
+        if isinstance(default, dict):
+            if not isinstance(value, Mapping):
+                raise ConfigError(f"{where}: {prefix}{key} must be a mapping, got {value!r}")
+            _check_keys(where, value, default, f"{prefix}{key}.")
+
+
+def _check_values(where: str, c: dict[str, Any]) -> None:
+    def fail(key: str, what: str) -> None:
+        value: Any = c
+        for part in key.split("."):
+            value = value[part]
+        raise ConfigError(f"{where}: {key} must be {what}, got {value!r}")
+
+    def integer(key: str, minimum: int) -> None:
+        value: Any = c
+        for part in key.split("."):
+            value = value[part]
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+            fail(key, "a positive integer" if minimum == 1 else f"an integer >= {minimum}")
+
+    def number(key: str, positive: bool) -> None:
+        value: Any = c
+        for part in key.split("."):
+            value = value[part]
+        ok = not isinstance(value, bool) and isinstance(
+            value, (int, float, np.integer, np.floating)
+        )
+        if ok:
+            x = float(value)
+            ok = math.isfinite(x) and (x > 0.0 if positive else x >= 0.0)
+        if not ok:
+            fail(key, "a finite number > 0" if positive else "a finite number >= 0")
+
+    for key in ("steps_per_interval", "horizon", "rk4_substeps", "replan_every"):
+        integer(key, 1)
+    if c["replan_every"] > c["steps_per_interval"] * c["horizon"]:
+        raise ConfigError(
+            f"{where}: replan_every must not exceed the horizon (steps_per_interval * horizon)"
+        )
+    if c["fallback"] not in ("previous", "zero"):
+        fail("fallback", "'previous' or 'zero'")
+    weights = c["cost"]["weights"]
+    if weights is not None:
+        if not isinstance(weights, Mapping):
+            fail("cost.weights", f"null or a mapping of {list(_WEIGHT_KEYS)}")
+        unknown = set(weights) - set(_WEIGHT_KEYS)
+        if unknown:
+            raise ConfigError(
+                f"{where}: cost.weights: unknown keys {sorted(map(str, unknown))}; "
+                f"known: {list(_WEIGHT_KEYS)}"
+            )
+        for key in weights:
+            number(f"cost.weights.{key}", positive=False)
+    for key in _WEIGHT_KEYS:
+        number(f"cost.scale.{key}", positive=False)
+    number("cost.terminal_time", positive=False)
+    number("cost.terminal_speed_weight", positive=False)
+    number("seed.amplitude", positive=False)
+    number("seed.frequency", positive=True)
+    number("seed.speed_error_threshold", positive=False)
+    for key in ("tol", "acceptable_tol", "max_cpu_time", "max_wall_time"):
+        number(f"solver.{key}", positive=True)
+    integer("solver.acceptable_iter", 0)
+    integer("solver.max_iter", 1)
+    integer("solver.print_level", 0)
+    if not isinstance(c["solver"]["linear_solver"], str):
+        fail("solver.linear_solver", "a string (an IPOPT linear solver, e.g. mumps)")
+    if not isinstance(c["solver"]["warm_start_init_point"], bool):
+        fail("solver.warm_start_init_point", "true or false")
 
 
 # ---------------------------------------------------------------------------------- the model
@@ -190,30 +285,10 @@ def _basis_matrices(group) -> tuple[list[np.ndarray], list[np.ndarray]]:
     return [group.ad(e) for e in eye], [group.hat(e) for e in eye]
 
 
-def transverse_pose_cost_numeric(system, h: np.ndarray) -> float:
-    """The MPC's smooth surrogate of ``|pose error|^2`` for a pose error ``h = g_ref^{-1} g``."""
-    return float(_pose_cost(system, np.asarray(h, dtype=float), np))
-
-
-def _pose_cost(system, h, lib):  # noqa: ANN001 - works on numpy arrays and CasADi SX
-    """``2 (1 - cos tilt)`` (SO(3)) or ``2 (1 - cos heading) + lateral^2`` (SE(2)), see above."""
-    name = system.group.name
-    xi_re = np.asarray(system.xi_re, dtype=float)
-    if name == "SO(3)":
-        n = xi_re / np.linalg.norm(xi_re)
-        # a = h^T n, the reference spin axis seen in body coordinates
-        total = 0
-        for j in range(3):
-            a_j = sum(h[i, j] * n[i] for i in range(3))
-            total = total + (a_j - n[j]) ** 2
-        return total
-    if name == "SE(2)":
-        if abs(xi_re[0]) > 1e-12 * np.linalg.norm(xi_re):
-            raise NotImplementedError("SE(2) pose cost implemented for translational xi_re only")
-        d = xi_re[1:] / np.linalg.norm(xi_re[1:])
-        lateral = d[1] * h[0, 2] - d[0] * h[1, 2]
-        return 2.0 * (1.0 - h[0, 0]) + lateral**2
-    raise NotImplementedError(f"no transverse pose cost for group {name}")
+def transverse_pose_cost_numeric(system: MechanicalSystem, h: np.ndarray) -> float:
+    """The MPC's smooth surrogate of ``|pose error|^2`` for ``h = g_ref^{-1} g``
+    (:func:`releq_gym.mechanics.pose.pose_cost`)."""
+    return float(pose_cost(system.group, system.xi_re, np.asarray(h, dtype=float)))
 
 
 class _Model:
@@ -256,7 +331,7 @@ class _Model:
         speed = ca.dot(ca.DM(speed_row), xi)
         transverse = xi - speed * ca.DM(xi_re)
         hs = ca.reshape(x[n:], 3, 3)
-        pose = _pose_cost(system, hs, ca)
+        pose = pose_cost(system.group, system.xi_re, hs)
         w = self.weights
         state_cost = (
             w["w_speed"] * (speed - target) ** 2
@@ -351,7 +426,7 @@ class MPCAgent:
         env: a ``ReleqPlanarBody-v0`` / ``ReleqSatellite-v0`` environment (wrapped or not); the
             agent reads ``env.unwrapped.system``, ``dt``, ``max_force`` and, when present,
             ``reward_weights``.
-        config: ``None`` (``experiments/mpc.yml``), a YAML path, or a mapping of overrides.
+        config: ``None`` (:data:`DEFAULT_CONFIG`), a YAML path, or a mapping of overrides.
 
     Attributes:
         config: the merged settings.
@@ -361,6 +436,8 @@ class MPCAgent:
 
     Raises:
         ImportError: when CasADi is not installed (``pip install "releq_gym[mpc]"``).
+        TypeError: ``env`` is not a releq_gym environment.
+        ConfigError: a bad ``config`` (named file and key).
     """
 
     name = "mpc"
@@ -368,9 +445,8 @@ class MPCAgent:
     def __init__(self, env, config: str | Path | Mapping | None = None) -> None:
         if ca is None:
             raise ImportError('MPCAgent needs CasADi: pip install "releq_gym[mpc]" (casadi>=3.6)')
-        base = getattr(env, "unwrapped", env)
+        base, self.system = releq_attributes(env, "MPCAgent")
         self.env = env
-        self.system = base.system
         self.dt = float(base.dt)
         self.max_force = float(base.max_force)
         self.config = load_config(config)

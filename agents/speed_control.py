@@ -54,14 +54,34 @@ from typing import Any
 
 import numpy as np
 
+from releq_gym import env_ids
 from releq_gym.control import ChangeSpeedResult, Segment, change_speed_steps
+from releq_gym.mechanics import MechanicalSystem
+from releq_gym.validation import finite, in_range, positive
 
-__all__ = ["DEFAULT_RHO_MAX", "SpeedControlAgent", "SpeedControlPolicy"]
+__all__ = ["DEFAULT_RHO_MAX", "SpeedControlAgent", "SpeedControlPolicy", "releq_attributes"]
 
 #: Bound on |rho| when rho is chosen per primitive (rho=None).
 DEFAULT_RHO_MAX: float = 2.0
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+
+
+def releq_attributes(env: Any, agent: str) -> tuple[Any, Any]:
+    """``(env.unwrapped, system)`` of a releq_gym environment; ``TypeError`` naming ``env``
+    for any other environment (the agents need the system model and the full state)."""
+    base = getattr(env, "unwrapped", env)
+    system = getattr(base, "system", None)
+    if not isinstance(system, MechanicalSystem) or not all(
+        hasattr(base, name) for name in ("dt", "max_force")
+    ):
+        spec = getattr(base, "spec", None)
+        name = getattr(spec, "id", None) or type(base).__name__
+        raise TypeError(
+            f"env: {agent} needs a releq_gym environment (one of {', '.join(env_ids())}: it "
+            f"reads the system model and the full state from it), got {name}"
+        )
+    return base, system
 
 
 class SpeedControlAgent:
@@ -97,19 +117,12 @@ class SpeedControlAgent:
         rho_max: float = DEFAULT_RHO_MAX,
         sampling: str = "midpoint",
     ) -> None:
-        base = env.unwrapped
-        self.system = base.system
+        base, self.system = releq_attributes(env, "SpeedControlAgent")
         self.dt = float(base.dt)
         self.max_force = float(base.max_force)
-        self.epsilon = float(epsilon)
-        if not (0.0 < self.epsilon < 1.0):
-            raise ValueError(f"epsilon must lie in (0, 1), got {epsilon!r}")
-        if rho is not None and not math.isfinite(float(rho)):
-            raise ValueError(f"rho must be a finite number or None, got {rho!r}")
-        self.rho = None if rho is None else float(rho)
-        if not (rho_max > 0.0 and math.isfinite(rho_max)):
-            raise ValueError(f"rho_max must be positive, got {rho_max!r}")
-        self.rho_max = float(rho_max)
+        self.epsilon = in_range("epsilon", epsilon, 0.0, 1.0, low_open=True, high_open=True)
+        self.rho = None if rho is None else finite("rho", rho)
+        self.rho_max = positive("rho_max", rho_max)
         if sampling not in ("midpoint", "average"):
             raise ValueError(f"sampling must be 'midpoint' or 'average', got {sampling!r}")
         self.sampling = sampling
@@ -231,9 +244,12 @@ class _AttributeView:
     """``system``, ``dt``, ``max_force`` read from a VecEnv's first sub-environment."""
 
     def __init__(self, venv: Any) -> None:
-        self.system, self.dt, self.max_force = (
-            venv.get_attr(name, [0])[0] for name in ("system", "dt", "max_force")
-        )
+        for name in ("system", "dt", "max_force"):
+            try:
+                value = venv.get_attr(name, [0])[0]
+            except AttributeError:
+                value = None
+            setattr(self, name, value)
 
     @property
     def unwrapped(self) -> _AttributeView:

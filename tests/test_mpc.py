@@ -12,7 +12,7 @@ ca = pytest.importorskip("casadi")
 
 import releq_gym  # noqa: E402,F401 - registers the ids
 from agents.evaluation import make_agent, run_episode  # noqa: E402
-from agents.mpc import MPCAgent, default_config_path, load_config  # noqa: E402
+from agents.mpc import MPCAgent, load_config  # noqa: E402
 
 ENV_IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
 SHORT = 4.0 * math.pi  # one primitive of the scripted agent; 128 steps
@@ -22,18 +22,21 @@ def _env(env_id: str, duration: float = SHORT) -> gym.Env:
     return gym.make(env_id, duration=duration)
 
 
-def test_config_is_packaged_and_validated():
-    path = default_config_path()
-    assert path is not None and path.name == "mpc.yml"
-    config = load_config({"horizon": 7, "solver": {"max_iter": 3}})
-    assert config["horizon"] == 7 and config["solver"]["max_iter"] == 3
-    assert config["solver"]["tol"] == load_config()["solver"]["tol"]  # nested keys merge
-    # the in-code defaults (used when the YAML is not installed) equal the YAML
+def test_config_defaults_in_code_and_validated():
+    from pathlib import Path
+
     import yaml
 
     from agents.mpc import DEFAULT_CONFIG, _merge
 
-    assert _merge(DEFAULT_CONFIG, yaml.safe_load(path.read_text())) == DEFAULT_CONFIG
+    assert load_config() == DEFAULT_CONFIG  # the one default, in code (no file is read)
+    config = load_config({"horizon": 7, "solver": {"max_iter": 3}})
+    assert config["horizon"] == 7 and config["solver"]["max_iter"] == 3
+    assert config["solver"]["tol"] == load_config()["solver"]["tol"]  # nested keys merge
+    # the example override file of experiments/ changes nothing and validates
+    path = Path(__file__).resolve().parents[1] / "experiments" / "mpc.yml"
+    assert _merge(DEFAULT_CONFIG, yaml.safe_load(path.read_text()) or {}) == DEFAULT_CONFIG
+    assert load_config(path) == DEFAULT_CONFIG
     with pytest.raises(ValueError, match="unknown MPC config keys"):
         load_config({"horizn": 7})
     with pytest.raises(ValueError, match="positive integer"):

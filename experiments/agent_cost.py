@@ -1,7 +1,7 @@
 """Cost of the scripted speed_control agent next to the environment's own step cost, in one run.
 
 Run ``python -m experiments.agent_cost`` (about a minute; ``--quick`` for seconds). Prints, per
-environment id:
+environment id (default: every id of :func:`releq_gym.env_ids`; ``--envs`` to choose):
 
 * the time to build one primitive's controls (``speed_inversion`` + ``configuration_inversion``
   with their analytic signals, and their sampling at the midpoints of the 2 x 64 steps);
@@ -34,11 +34,10 @@ import time
 import gymnasium as gym
 import numpy as np
 
-import releq_gym  # noqa: F401  (registers the ids)
+import releq_gym
 from agents.speed_control import SpeedControlAgent
 from releq_gym.control import configuration_inversion, speed_inversion, system_data
 
-IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 TARGET_RATIO = 2.0
 
 
@@ -129,14 +128,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episodes", type=int, default=50, help="default episodes for the mean return"
     )
+    parser.add_argument(
+        "--envs", nargs="+", default=None, help="environment ids (default: releq_gym.env_ids())"
+    )
     args = parser.parse_args(argv)
+    env_ids = list(releq_gym.env_ids()) if args.envs is None else args.envs
     repeats = 3 if args.quick else 15
     failed = False
     print(
         f"{'env':<22}{'build/primitive':>17}{'zero ep':>11}{'agent ep':>11}{'ratio':>8}"
         f"{'agent/step':>13}{'wall ratio':>12}"
     )
-    for env_id in IDS:
+    for env_id in env_ids:
         env = gym.make(env_id)
         agent = SpeedControlAgent(env, epsilon=0.1)
         build = build_cost(env.unwrapped.system, 10 * repeats)
@@ -162,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"target: agent episode <= {TARGET_RATIO}x zero-action episode (CPU time): {verdict}")
     if args.range:
         print("\nscripted agent, eps = 0.1, |rho| <= 2, speeds 0.2..0.4 (grid 0.025):")
-        for env_id in IDS:
+        for env_id in env_ids:
             m = measure_range(env_id, 3 if args.quick else args.episodes)
             print(
                 f"{env_id:<22} peak |u| {m['peak_force']:.4f} = {100 * m['peak_fraction']:.1f}% of "

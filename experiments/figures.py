@@ -1,6 +1,7 @@
 """Figures 2 and 3 of Nordkvist & Bullo, from the continuous-time reference and from the environments.
 
-Run ``python -m experiments.figures`` (about a minute). Writes into ``experiments/results/figures/``:
+Run ``python -m experiments.figures`` (about a minute). Writes into ``--out`` (default: the
+package's ``experiments/results/figures/``, :func:`experiments.data.packaged_path`):
 
 * ``fig2_planar_reference.png`` / ``fig2_planar_env.png``: ``speed_control`` on the planar rigid
   body, ``xi_re = e3``, ``eps = 0.1``, ``rho = 2``, from rest (``(theta, x, y)(0) = 0``,
@@ -43,7 +44,6 @@ from releq_gym.control import speed_control  # noqa: E402
 from releq_gym.envs import episode_steps  # noqa: E402
 from releq_gym.systems import planar_body, satellite  # noqa: E402
 
-OUT = Path(__file__).resolve().parent / "results" / "figures"
 N_PRIMITIVES = 50
 EPS = 0.1
 
@@ -173,8 +173,17 @@ def figure3(run: Run, path: Path, xi_re: np.ndarray) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--primitives", type=int, default=N_PRIMITIVES)
-    parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: experiments/results/figures)",
+    )
     args = parser.parse_args(argv)
+    if args.out is None:
+        from experiments.data import packaged_path
+
+        args.out = packaged_path("results", "figures")
     args.out.mkdir(parents=True, exist_ok=True)
     n = args.primitives
 

@@ -24,7 +24,7 @@ the symmetry, none even from symmetric exploration noise. This script measures i
 
     python -m experiments.landscape            # table + experiments/results/landscape.{md,png}
 
-For each id and test seed it replays ``c`` times the scripted agent's actions, and ``c`` times a
+For each id (default: every id of :func:`releq_gym.env_ids`; ``--envs`` to choose) and test seed it replays ``c`` times the scripted agent's actions, and ``c`` times a
 random Gaussian action sequence of the same RMS, open loop, and splits ``J(c) - J(0)`` into its
 even and odd parts in ``c``.
 """
@@ -40,14 +40,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import releq_gym  # noqa: F401  (registers the ids)
+import releq_gym
 from agents.speed_control import SpeedControlAgent
 
 __all__ = [
     "open_loop_return", "scripted_actions", "directions", "split_parts", "bias_table", "main",
 ]  # fmt: skip
 
-IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 SCALES = (0.2, 0.1, 0.05, 0.025)
 
 
@@ -135,13 +134,20 @@ def curve(env_id: str, seed: int, cs: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-def bias_table(seeds: Sequence[int], biases: Sequence[float] = (0.001, 0.01)) -> str:
+def bias_table(
+    seeds: Sequence[int],
+    biases: Sequence[float] = (0.001, 0.01),
+    env_ids: Sequence[str] | None = None,
+) -> str:
     """Return of a constant action ``b e_i`` held over the whole episode, against zero force.
 
     The planar body's transverse dynamics are integrators (``u1`` drives ``v1``, which moves the
     lateral offset; ``u2`` drives ``omega``, which turns the heading), so a force bias grows the
     pose error polynomially in time; on the satellite the spin makes them oscillatory and the
     response to a bias stays bounded. A policy's small output bias costs accordingly.
+
+    ``env_ids``: default every id of :func:`releq_gym.env_ids`. The columns are the first two
+    force components (``e1``, ``e2``; ``nan`` where the force has fewer).
     """
     lines = [
         "| env | seed | J(0) | "
@@ -149,15 +155,19 @@ def bias_table(seeds: Sequence[int], biases: Sequence[float] = (0.001, 0.01)) ->
         + " |",
         "|---|---|---|" + "---|" * (2 * len(biases)),
     ]
-    for env_id in IDS:
+    for env_id in releq_gym.env_ids() if env_ids is None else env_ids:
         env = gym.make(env_id)
         steps = int(env.spec.max_episode_steps)
+        shape = env.action_space.shape or (1,)
         for seed in seeds:
-            cells = [open_loop_return(env, np.zeros((steps, 2), np.float32), seed)]
+            cells = [open_loop_return(env, np.zeros((steps, *shape), np.float32), seed)]
             for b in biases:
                 for i in (0, 1):
-                    action = np.zeros(2, np.float32)
-                    action[i] = b
+                    action = np.zeros(shape, np.float32)
+                    if i >= action.size:
+                        cells.append(math.nan)  # a one-dimensional force has no e2
+                        continue
+                    action.flat[i] = b
                     cells.append(open_loop_return(env, np.tile(action, (steps, 1)), seed))
             lines.append(f"| {env_id} | {seed} | " + " | ".join(f"{c:.4g}" for c in cells) + " |")
         env.close()
@@ -182,15 +192,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Print the table and write ``landscape.md`` and ``landscape.png`` to ``--out``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[10_000, 10_001, 10_002])
-    parser.add_argument("--out", default="experiments/results")
+    parser.add_argument(
+        "--envs", nargs="+", default=None, help="environment ids (default: releq_gym.env_ids())"
+    )
+    parser.add_argument(
+        "--out", default=None, help="output folder (default: the package's experiments/results)"
+    )
     parser.add_argument("--no-plot", action="store_true")
     args = parser.parse_args(argv)
-    rows = [row for env_id in IDS for row in measure(env_id, args.seeds)]
+    env_ids = list(releq_gym.env_ids()) if args.envs is None else args.envs
+    rows = [row for env_id in env_ids for row in measure(env_id, args.seeds)]
     table = _table(rows)
     print(table)
-    out = Path(args.out)
+    from agents.io import atomic_savefig, atomic_write_text
+    from experiments.data import packaged_path
+
+    out = packaged_path("results") if args.out is None else Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from agents.io import atomic_write_text
 
     header = (
         "# Return near zero force\n\n`python -m experiments.landscape` (see its docstring). "
@@ -202,7 +220,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "both on the planar body (where the return along the scripted line dips below J(0) "
         "before it rises near c = 1; see landscape.png).\n\n"
     )
-    bias = bias_table(args.seeds)
+    bias = bias_table(args.seeds, env_ids=env_ids)
     print(bias)
     bias_header = (
         "\n## A constant force bias\n\nThe return of a constant action `b e_i` (as a fraction of "
@@ -218,8 +236,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         import matplotlib.pyplot as plt
 
         cs = np.linspace(-1.25, 1.25, 51)
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), constrained_layout=True)
-        for ax, env_id in zip(axes, IDS, strict=True):
+        fig, axes = plt.subplots(
+            1, len(env_ids), figsize=(5 * len(env_ids), 3.6), constrained_layout=True, squeeze=False
+        )
+        for ax, env_id in zip(axes[0], env_ids, strict=True):
             data = curve(env_id, args.seeds[0], cs)
             for name, style in (("scripted", "-"), ("random", "--")):
                 ax.plot(cs, data[name], style, label=f"c x {name} actions")
@@ -229,8 +249,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             ax.set_ylabel("episode return J(c)")
             ax.set_title(f"{env_id}, seed {args.seeds[0]}")
             ax.legend(loc="lower left", fontsize="small")
-        from agents.io import atomic_savefig
-
         atomic_savefig(fig, out / "landscape.png", dpi=110)
         print(f"wrote {out / 'landscape.png'}")
     return 0

@@ -1,7 +1,7 @@
 """Learning curves of a benchmark: return and final speed error against training timesteps.
 
 For every trained agent and environment of a benchmark directory (``runs/<label>/<env>/seed_*/``)
-the periodic validation of :func:`agents.sb3_agents.train` (``evaluations.npz``: validation seeds
+the periodic validation during training (``evaluations.npz``: validation seeds
 ``5000 + k``) is averaged over episodes per seed, then shown as the mean over seeds with a 95%
 percentile-bootstrap interval of that mean (over seeds). The scripted agent's level is a dashed
 horizontal line and the zero-force agent's a dotted one, both measured on **the same validation
@@ -68,10 +68,17 @@ def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np
 
 
 def _run_config(seed_dir: Path) -> dict:
-    import yaml
+    """The run's ``config.yml`` (``{}`` without one; :class:`ConfigError` naming it if corrupt)."""
+    from agents.errors import ConfigError
+    from agents.io import read_yaml
 
     file = seed_dir / "config.yml"
-    return (yaml.safe_load(file.read_text(encoding="utf-8")) or {}) if file.is_file() else {}
+    if not file.is_file():
+        return {}
+    config = read_yaml(file, "run configuration") or {}
+    if not isinstance(config, dict):
+        raise ConfigError(f"{file}: expected a mapping")
+    return config
 
 
 def validation_levels(
@@ -88,8 +95,9 @@ def validation_levels(
     Returns:
         ``{"label", "return", "speed_error"}``.
     """
-    from agents.evaluation import evaluate, make_agent, validation_seeds
-    from agents.sb3_agents import make_eval_env  # the environment validation runs in
+    from agents.env_factory import make_eval_env  # the environment validation runs in
+    from agents.evaluation import evaluate, validation_seeds
+    from agents.registry import make_agent
 
     env = make_eval_env(env_id, dict(env_kwargs or {}))
     try:

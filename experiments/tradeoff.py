@@ -3,10 +3,12 @@
 Usage::
 
     python -m experiments.tradeoff [--quick] [--initial 0.2] [--target 0.4] [--ppo GLOB ...]
+                                   [--envs ID ...] [--out DIR]
 
 Every point is one episode of the shared evaluation loop (:func:`agents.evaluation.run_episode`)
 from the relative equilibrium at ``--initial`` speed to ``--target`` (no perturbation, so one
-episode per setting is the whole story), evaluation seed ``10_000``:
+episode per setting is the whole story), evaluation seed ``10_000``, on every id of
+:func:`releq_gym.env_ids` (or ``--envs``):
 
 * the scripted ``speed_control`` agent at ``eps`` in ``{0.05, 0.1, 0.2, 0.3}`` (``rho`` tracking
   the target, the agent's default); its episode lasts as long as the speed change needs at
@@ -14,7 +16,7 @@ episode per setting is the whole story), evaluation seed ``10_000``:
 * the MPC at several horizons (and, in the full run, two larger force weights to show its own
   effort/time trade-off); its episodes last ``--mpc-duration`` time units;
 * PPO at every trained checkpoint found by ``--ppo`` globs (default: ``runs/ppo/<env>/seed_*``
-  and ``experiments/results/*/runs/ppo/<env>/seed_*``): of each finished run (one with a
+  and ``<out>/*/runs/ppo/<env>/seed_*``): of each finished run (one with a
   ``model.zip``) the final ``model.zip`` and the validation-best ``best_model.zip``; a glob may
   also name ``.zip`` files directly. Runs still training are skipped. Episodes have the default
   length ``64 pi``; skipped with a note when there is no checkpoint.
@@ -26,7 +28,9 @@ arrives, so the plot uses ``effort_to_target``, the same integral up to ``time_t
 table shows both). A setting that never reaches the target is drawn at the top edge with an open
 marker at its episode effort, ``inf`` in the table.
 
-Outputs: ``experiments/results/tradeoff.png``, ``tradeoff.csv`` and ``tradeoff.md``.
+Outputs: ``tradeoff.png``, ``tradeoff.csv`` and ``tradeoff.md`` in ``--out`` (default: the
+package's ``experiments/results``, :func:`experiments.data.packaged_path`). A checkpoint that does
+not load (a file error or a configuration error of the loader) becomes a note row.
 """
 
 from __future__ import annotations
@@ -36,7 +40,9 @@ import csv
 import glob
 import io
 import math
+import pickle
 import time
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -45,8 +51,6 @@ import gymnasium as gym
 
 from agents.io import atomic_savefig, atomic_write_text
 
-RESULTS = Path(__file__).resolve().parent / "results"
-ENV_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 EVAL_SEED = 10_000
 PRIMITIVE = 4.0 * math.pi
 DEFAULT_DURATION = 64.0 * math.pi  # the environments' default episode (PPO is trained on it)
@@ -138,7 +142,7 @@ def _row(env_id: str, agent: str, setting: str, m: dict[str, Any], note: str = "
 
 def scripted_points(env_id: str, eps_values: Sequence[float], initial: float, target: float):
     """Scripted agent rows (or one note row when the agent is not available)."""
-    from agents.evaluation import make_agent
+    from agents.registry import make_agent
 
     rows = []
     for eps in eps_values:
@@ -181,12 +185,24 @@ def mpc_points(env_id: str, settings: Sequence[tuple[str, dict]], duration: floa
     return rows
 
 
-def _ppo_models(env_id: str, patterns: Sequence[str] | None) -> list[Path]:
+#: What a broken checkpoint raises while loading (reported as a note row).
+_LOAD_ERRORS = (
+    ValueError,
+    TypeError,
+    KeyError,
+    OSError,
+    EOFError,
+    zipfile.BadZipFile,
+    pickle.UnpicklingError,
+)
+
+
+def _ppo_models(env_id: str, patterns: Sequence[str] | None, results: Path) -> list[Path]:
     if patterns is None:
         root = Path.cwd()
         patterns = [
             str(root / "runs" / "ppo" / env_id / "seed_*"),
-            str(RESULTS / "*" / "runs" / "ppo" / env_id / "seed_*"),
+            str(results / "*" / "runs" / "ppo" / env_id / "seed_*"),
         ]
     found: list[Path] = []
     for pattern in patterns:
@@ -202,9 +218,19 @@ def _ppo_models(env_id: str, patterns: Sequence[str] | None) -> list[Path]:
     return list(dict.fromkeys(found))
 
 
-def ppo_points(env_id: str, patterns, duration: float, initial: float, target: float):
-    """PPO rows, one per checkpoint (or one note row when none is found)."""
-    models = _ppo_models(env_id, patterns)
+def ppo_points(
+    env_id: str,
+    patterns: Sequence[str] | None,
+    duration: float,
+    initial: float,
+    target: float,
+    results: Path,
+) -> list[dict[str, Any]]:
+    """PPO rows, one per checkpoint (or one note row when none is found).
+
+    ``results``: the folder whose ``*/runs/ppo/<env>/seed_*`` runs are found without ``patterns``.
+    """
+    models = _ppo_models(env_id, patterns, results)
     if not models:
         return [
             {
@@ -214,7 +240,7 @@ def ppo_points(env_id: str, patterns, duration: float, initial: float, target: f
                 "note": "skipped: no trained PPO checkpoint found (pass --ppo GLOB)",
             }
         ]
-    from agents.sb3_agents import load_sb3_agent
+    from agents.loading import load_sb3_agent
 
     rows = []
     for path in models:
@@ -227,7 +253,7 @@ def ppo_points(env_id: str, patterns, duration: float, initial: float, target: f
                 initial,
                 target,
             )
-        except Exception as error:  # noqa: BLE001 - a broken checkpoint is a note, not a crash
+        except _LOAD_ERRORS as error:  # a broken checkpoint is a note, not a crash
             note = f"failed: {error}"
             rows.append({"env_id": env_id, "agent": "ppo", "setting": label, "note": note})
             continue
@@ -278,7 +304,7 @@ def write_markdown(rows: list[dict[str, Any]], path: Path, header: str) -> None:
         ("n_failures", "failed solves"),
     ]
     lines = [header, ""]
-    for env_id in [e for e in ENV_IDS if any(r["env_id"] == e for r in rows)]:
+    for env_id in list(dict.fromkeys(r["env_id"] for r in rows)):
         env_rows = [r for r in rows if r["env_id"] == env_id and "time_to_target" in r]
         lines += [f"## {env_id}", ""]
         lines.append("| " + " | ".join(title for _, title in shown) + " |")
@@ -300,7 +326,7 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
     import matplotlib.pyplot as plt
 
     styles = {"scripted": ("o", "tab:blue"), "mpc": ("s", "tab:red"), "ppo": ("^", "tab:green")}
-    env_ids = [e for e in ENV_IDS if any(r["env_id"] == e for r in rows)]
+    env_ids = list(dict.fromkeys(r["env_id"] for r in rows))
     fig, axes = plt.subplots(1, len(env_ids), figsize=(6 * len(env_ids), 4.8), squeeze=False)
     for ax, env_id in zip(axes[0], env_ids, strict=True):
         env_rows = [r for r in rows if r["env_id"] == env_id and "time_to_target" in r]
@@ -364,11 +390,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--ppo", nargs="*", default=None, help="globs of PPO run dirs or .zips ({env} = id)"
     )
-    parser.add_argument("--envs", nargs="*", default=list(ENV_IDS), choices=ENV_IDS)
-    parser.add_argument("--out", type=Path, default=RESULTS, help="output directory")
+    parser.add_argument(
+        "--envs", nargs="+", default=None, help="environment ids (default: releq_gym.env_ids())"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output directory (default: experiments/results)"
+    )
     args = parser.parse_args(argv)
 
-    import releq_gym  # noqa: F401 - registers the ids
+    import releq_gym
+    from experiments.data import packaged_path
+
+    results = packaged_path("results")
+    out: Path = results if args.out is None else args.out
+    env_ids: list[str] = list(releq_gym.env_ids()) if args.envs is None else list(args.envs)
 
     if args.quick:
         eps_values = (0.1, 0.3)
@@ -386,20 +421,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             ("H=25x4 w_force x1e5", {"horizon": 25, "cost": {"scale": {"w_force": 1.0e5}}}),
         ]
         mpc_duration = args.mpc_duration or 40.0
-    args.out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     started = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
-    for env_id in args.envs:
+    for env_id in env_ids:
         print(f"{env_id}: speed {args.initial} -> {args.target}")
         rows += scripted_points(env_id, eps_values, args.initial, args.target)
         rows += mpc_points(env_id, mpc_settings, mpc_duration, args.initial, args.target)
-        rows += ppo_points(env_id, args.ppo, DEFAULT_DURATION, args.initial, args.target)
+        rows += ppo_points(env_id, args.ppo, DEFAULT_DURATION, args.initial, args.target, results)
     elapsed = time.perf_counter() - t0
     from agents.evaluation import SPEED_TOLERANCE
 
     command = "python -m experiments.tradeoff" + (" --quick" if args.quick else "")
-    weights = gym.make(args.envs[0]).unwrapped.reward_weights
+    weights = gym.make(env_ids[0]).unwrapped.reward_weights
     header = (
         f"# Time to target vs control effort\n\n`{command}` (initial speed {args.initial}, target "
         f"{args.target}, speed tolerance {SPEED_TOLERANCE}), {started} UTC, {elapsed:.0f} s. One "
@@ -411,10 +446,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "force weight in the MPC cost. Solve times are wall seconds per re-plan on a shared "
         f"2-core machine. Reward weights (also the MPC's cost weights): {weights}."
     )
-    write_csv(rows, args.out / "tradeoff.csv")
-    write_markdown(rows, args.out / "tradeoff.md", header)
-    plot(rows, args.out / "tradeoff.png", f"{args.initial} -> {args.target}, one episode per point")
-    print(f"wrote {args.out / 'tradeoff.md'}, tradeoff.csv, tradeoff.png ({elapsed:.0f} s)")
+    write_csv(rows, out / "tradeoff.csv")
+    write_markdown(rows, out / "tradeoff.md", header)
+    plot(rows, out / "tradeoff.png", f"{args.initial} -> {args.target}, one episode per point")
+    print(f"wrote {out / 'tradeoff.md'}, tradeoff.csv, tradeoff.png ({elapsed:.0f} s)")
     return 0
 
 

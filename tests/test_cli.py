@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
-from releq_gym.cli import main
+from experiments.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "experiments" / "configs" / "smoke.yaml"
@@ -139,7 +139,7 @@ def test_evaluate_prints_per_episode_metrics(capsys: Any, trained: Path) -> None
 
 def test_resume_after_interruption(tmp_path: Path) -> None:
     out = tmp_path / "interrupted"
-    command = [sys.executable, "-m", "releq_gym.cli", *train_args(out, timesteps=6144)]
+    command = [sys.executable, "-m", "experiments", *train_args(out, timesteps=6144)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     checkpoint = out / "checkpoints" / "checkpoint.json"
     deadline = time.time() + 300  # generous: the machine may be loaded
@@ -149,7 +149,7 @@ def test_resume_after_interruption(tmp_path: Path) -> None:
         time.sleep(0.05)
     assert process.poll() is None, process.communicate()
     assert checkpoint.is_file(), "no checkpoint within the deadline"
-    # SIGTERM takes the same path as Ctrl-C (releq_gym.cli); SIGINT itself is ignored by processes
+    # SIGTERM takes the same path as Ctrl-C (experiments.cli); SIGINT itself is ignored by processes
     # started from a background job of a non-interactive shell, as CI runners may do
     process.send_signal(signal.SIGTERM)
     _stdout, stderr = process.communicate(timeout=60)
@@ -286,7 +286,7 @@ def test_bad_arguments(capsys: Any, tmp_path: Path, trained: Path) -> None:
 def test_python_dash_m_entry_point_reports_errors_in_one_line() -> None:
     env = dict(os.environ)
     done = subprocess.run(
-        [sys.executable, "-m", "releq_gym.cli", "evaluate", "--agent", "zero", "--env", "X-v0"],
+        [sys.executable, "-m", "experiments", "evaluate", "--agent", "zero", "--env", "X-v0"],
         capture_output=True,
         text=True,
         timeout=120,

@@ -85,8 +85,9 @@ def test_observation_noise_changes_its_group_only(env_id: str, group: str) -> No
     layout = observation_layout(bare)
     actions = _actions(bare)
     reference = _rollout(bare, actions)
-    wrapped = _rollout(ObservationNoise(_make(env_id), **{group: 0.01}), actions)
-    changed = np.zeros(bare.observation_space.shape, dtype=bool)
+    kwargs: dict[str, Any] = {group: 0.01}
+    wrapped = _rollout(ObservationNoise(_make(env_id), **kwargs), actions)
+    changed = np.zeros(len(reference[0][0]), dtype=np.bool_)
     for (o1, r1, t1, u1, i1), (o2, r2, t2, u2, i2) in zip(wrapped, reference, strict=True):
         # the world is the same: rewards, flags and the true quantities are unchanged
         assert r1 == r2 and t1 == t2 and u1 == u2

@@ -24,8 +24,9 @@ def env() -> gym.Env[Any, Any]:
 # ------------------------------------------------------------------------------------ wrappers
 @pytest.mark.parametrize("group", ["xi", "target", "phase", "pose"])
 def test_negative_observation_std(env: gym.Env[Any, Any], group: str) -> None:
+    kwargs: dict[str, Any] = {group: -0.1}
     with pytest.raises(ValueError, match=f"^{group} must be non-negative"):
-        ObservationNoise(env, **{group: -0.1})
+        ObservationNoise(env, **kwargs)
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf])

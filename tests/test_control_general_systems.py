@@ -161,3 +161,13 @@ def test_proposition_2_remainder_is_order_eps_cubed(make):
     assert slope(eps, r[:, 1]) >= 2.5, r
     # and the second-order terms matter: without them the remainder is only O(eps^2)
     assert slope(eps, r[:, 2]) < 2.3, r
+
+
+def test_transverse_pose_error_matches_proposition_10_to_first_order():
+    """The environments' pose error (mechanics.pose) and |P_B log(g0^-1 g)| agree to O(eps^4)."""
+    for system in (planar_body(), satellite()):
+        result = speed_control(
+            system, 0.1, 1.0, 2, 0.3, np.eye(3), 0.3 * system.xi_re, samples_per_period=0
+        )
+        transverse = np.linalg.norm(result.transverse_pose_error(), axis=1)
+        np.testing.assert_allclose(transverse, result.pose_error(), rtol=1e-3, atol=1e-12)

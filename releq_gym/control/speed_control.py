@@ -20,6 +20,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..mechanics import MechanicalSystem
+from ..mechanics.pose import pose_error, relative_pose
 from ..validation import finite, finite_array, in_range, integer, positive_int
 from .change_speed import ASSUMPTIONS, GROUP_TOL, ChangeSpeedResult, change_speed
 from .frequencies import DEFAULT_SPAN_TOL
@@ -155,13 +156,31 @@ class SpeedControlResult:
         return np.linalg.norm(self.xi - self.sigma[:, None] * self.system.xi_re, axis=1)
 
     def pose_error(self) -> Array:
-        """Transverse configuration error ``|P_B log(g0_k^{-1} g_k)|`` (Euclidean), ``(N+1,)``."""
+        """Proposition 10's configuration error ``|P_B log(g0_k^{-1} g_k)|`` (Euclidean), ``(N+1,)``.
+
+        This is the quantity the proposition bounds (``P_B(nu_error*) = O(eps)``, so the error is
+        ``O(eps^3)``), written in the basis ``{b_i, xi_re}``; the environments observe
+        :meth:`transverse_pose_error` instead, which is defined without ``log`` and the basis.
+        """
         G = self.system.group
         return np.array(
             [
                 np.linalg.norm(self.system.P_B(G.log(G.inverse(r) @ g)))
                 for r, g in zip(self.g_ref, self.g)
             ]
+        )
+
+    def transverse_pose_error(self) -> Array:
+        """The environments' pose error (:func:`releq_gym.mechanics.pose.pose_error`, the class of
+        ``g0_k^{-1} g_k`` modulo ``exp(s xi_re)``) at the boundaries, shape ``(N+1, n-1)``.
+
+        Raises:
+            NotImplementedError: for a group or ``xi_re`` that :mod:`releq_gym.mechanics.pose`
+                does not cover.
+        """
+        G, xi_re = self.system.group, self.system.xi_re
+        return np.array(
+            [pose_error(G, xi_re, relative_pose(G, r, g)) for r, g in zip(self.g_ref, self.g)]
         )
 
     def speed(self) -> Array:

@@ -244,7 +244,7 @@ class _AttributeView:
     """``system``, ``dt``, ``max_force`` read from a VecEnv's first sub-environment."""
 
     def __init__(self, venv: Any) -> None:
-        for name in ("system", "dt", "max_force"):
+        for name in ("system", "dt", "max_force", "spec"):
             try:
                 value = venv.get_attr(name, [0])[0]
             except AttributeError:

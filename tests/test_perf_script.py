@@ -91,8 +91,10 @@ def test_quick_run_end_to_end(tmp_path):
 
 
 def test_write_atomic_replaces(tmp_path):
+    from agents.io import atomic_write_text  # the one atomic writer perf uses
+
     path = tmp_path / "out.json"
-    perf.write_atomic(path, "1")
-    perf.write_atomic(path, "2")
+    atomic_write_text(path, "1")
+    atomic_write_text(path, "2")
     assert path.read_text() == "2"
     assert [p.name for p in tmp_path.iterdir()] == ["out.json"]

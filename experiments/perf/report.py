@@ -1,0 +1,203 @@
+"""The performance benchmark's report: the targets met or not, tables on stdout and in Markdown,
+and the machine the figures were measured on (from :func:`agents.provenance.environment_info`)."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+from .settings import TARGETS
+
+__all__ = ["machine_info", "print_tables", "tables", "targets", "to_markdown"]
+
+
+def machine_info() -> dict[str, Any]:
+    """Processor, cores, load and the versions the figures depend on, flat, for the tables."""
+    from agents.provenance import environment_info
+
+    info = environment_info()
+    machine = info["machine"]
+    commit = info["git_commit"]
+    return {
+        "cpu": machine["cpu"],
+        "logical_cores": machine["cpu_count"],
+        "usable_cores": machine["affinity"],
+        "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
+        "platform": machine["platform"],
+        **{name: version for name, version in info["versions"].items()},
+        "git": None if commit is None else commit[:12] + ("-dirty" if info["git_dirty"] else ""),
+    }
+
+
+def targets(results: dict[str, Any], ids: Sequence[str]) -> list[dict[str, Any]]:
+    targets = []
+    for row in results["single"]:
+        if row["env_id"] in ids:
+            targets.append(
+                {
+                    "name": f"(a) {row['env_id']} single vs Pendulum-v1",
+                    "value": row["ratio_pendulum"],
+                    "target": TARGETS["single"],
+                }
+            )
+    for row in results["batched"]:
+        if row["env_id"] in ids and row["num_envs"] == TARGETS["batched_n"]:
+            targets.append(
+                {
+                    "name": f"(b) {row['env_id']} batched N={row['num_envs']} vs CartPoleVectorEnv",
+                    "value": row["ratio_cartpole"],
+                    "target": TARGETS["batched"],
+                }
+            )
+    for row in results["ppo"]:
+        if row["env_id"] in ids and row["vec_env"] == "releq_gym.sb3.make_vec_env":
+            targets.append(
+                {
+                    "name": f"(c) {row['env_id']} PPO vs Pendulum-v1",
+                    "value": row["ratio_pendulum"],
+                    "target": TARGETS["ppo"],
+                }
+            )
+    for target in targets:
+        target["met"] = bool(target["value"] >= target["target"])
+    return targets
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    if value is None:
+        return "-"
+    if abs(value) >= 1e5:
+        return f"{value:,.0f}"
+    return f"{value:,.{digits}f}"
+
+
+def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]]]:
+    """(title, header, rows) for each section."""
+    out = []
+    out.append(
+        (
+            "(a) Single environment through gym.make, random actions",
+            ["env", "steps/s", "us/step", "x Pendulum-v1", "x CartPole-v1"],
+            [
+                [
+                    r["env_id"],
+                    _fmt(r["steps_per_s"], 0),
+                    _fmt(r["us_per_step"], 1),
+                    _fmt(r["ratio_pendulum"]),
+                    _fmt(r["ratio_cartpole"]),
+                ]
+                for r in results["single"]
+            ],
+        )
+    )
+    out.append(
+        (
+            "(b) Batched environment (gym.make_vec, vector_entry_point), env steps/s",
+            ["env", "vector env", "N", "env steps/s", "us/batch step", "x CartPoleVectorEnv"],
+            [
+                [
+                    r["env_id"],
+                    r["vector_env"],
+                    str(r["num_envs"]),
+                    _fmt(r["steps_per_s"], 0),
+                    _fmt(r["us_per_batch_step"], 1),
+                    _fmt(r["ratio_cartpole"]),
+                ]
+                for r in results["batched"]
+            ],
+        )
+    )
+    out.append(
+        (
+            "(c) SB3 PPO training throughput (default hyperparameters, 1 torch thread)",
+            ["env", "vec env", "env steps/s", "x Pendulum-v1"],
+            [
+                [r["env_id"], r["vec_env"], _fmt(r["steps_per_s"], 0), _fmt(r["ratio_pendulum"])]
+                for r in results["ppo"]
+            ],
+        )
+    )
+    memory_rows = []
+    for r in results["memory"]:
+        if "error" in r:
+            memory_rows.append([r["env_id"], "-", str(r["num_envs"]), "error", "-", "-"])
+        else:
+            memory_rows.append(
+                [
+                    r["env_id"],
+                    r["vector_env"],
+                    str(r["num_envs"]),
+                    _fmt(r["tracemalloc_peak_mib"]),
+                    _fmt(r["rss_delta_mib"]) + ("" if r["rss_is_peak"] else " (final)"),
+                    _fmt(r["bytes_per_env"], 0),
+                ]
+            )
+    out.append(
+        (
+            "(d) Peak memory of the batched environment (fresh process, after JIT warm-up)",
+            ["env", "vector env", "N", "tracemalloc peak MiB", "RSS growth MiB", "bytes/env"],
+            memory_rows,
+        )
+    )
+    out.append(
+        (
+            "Targets",
+            ["target", "measured", "required", "met"],
+            [
+                [t["name"], _fmt(t["value"]), f">= {t['target']}", "yes" if t["met"] else "NO"]
+                for t in results["targets"]
+            ],
+        )
+    )
+    return out
+
+
+def to_markdown(results: dict[str, Any]) -> str:
+    machine = results["machine"]
+    settings = results["settings"]
+    command = "python -m experiments.perf" + (" --quick" if settings["quick"] else "")
+    lines = [
+        "# Performance benchmark",
+        "",
+        f"`{command}`, {results['started_utc']} UTC, {results['duration_s']:.0f} s. Medians over "
+        f"{settings['repeats']} interleaved repeats (PPO: {settings['ppo_repeats']}, "
+        f"{settings['ppo_timesteps']} timesteps, {settings['ppo_envs']} env).",
+        "",
+        f"Machine: {machine['cpu']}, {machine['logical_cores']} logical cores "
+        f"(load {machine['load_average_1min']} at start), {machine['platform']}; "
+        f"Python {machine['python']}, NumPy {machine['numpy']}, numba {machine.get('numba')}, "
+        f"Gymnasium {machine['gymnasium']}, SB3 {machine.get('stable_baselines3')}, "
+        f"torch {machine.get('torch')}; code at `{machine.get('git')}`.",
+        "",
+    ]
+    for title, header, rows in tables(results):
+        if not rows:
+            continue
+        lines += [f"## {title}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        lines += ["| " + " | ".join(row) + " |" for row in rows]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def print_tables(results: dict[str, Any]) -> None:
+    try:
+        from rich.console import Console
+        from rich.table import Table
+    except ImportError:  # pragma: no cover
+        print(to_markdown(results))
+        return
+    console = Console(width=160)
+    machine = results["machine"]
+    console.print(
+        "Machine: " + ", ".join(f"{key}={value}" for key, value in machine.items()), highlight=False
+    )
+    for title, header, rows in tables(results):
+        if not rows:
+            continue
+        table = Table(title=title, title_justify="left")
+        for index, column in enumerate(header):
+            table.add_column(column, justify="left" if index == 0 else "right")
+        for row in rows:
+            table.add_row(*row)
+        console.print(table)

@@ -1,0 +1,85 @@
+"""Settings of the performance benchmark: the ids compared, the references, the targets and how
+much work each section does (full or ``--quick``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "BATCH_REFERENCE",
+    "PPO_REFERENCE",
+    "SECTIONS",
+    "SINGLE_REFERENCES",
+    "TARGETS",
+    "Settings",
+    "default_ids",
+]
+
+SINGLE_REFERENCES = ("Pendulum-v1", "CartPole-v1")
+BATCH_REFERENCE = "CartPole-v1"  # CartPoleVectorEnv through its vector_entry_point
+PPO_REFERENCE = "Pendulum-v1"
+TARGETS = {"single": 1.5, "batched": 0.35, "batched_n": 1024, "ppo": 0.95}
+SECTIONS = ("single", "batched", "ppo", "memory")
+
+
+def default_ids() -> tuple[str, ...]:
+    """The releq ids measured by default: every registered id (``releq_gym.env_ids()``)."""
+    import releq_gym
+
+    env_ids = getattr(releq_gym, "env_ids", None)
+    if env_ids is not None:
+        return tuple(env_ids())
+    import gymnasium as gym
+
+    return tuple(sorted(k for k in gym.registry if k.startswith("Releq")))
+
+
+@dataclass(frozen=True)
+class Settings:
+    """How much work each section does."""
+
+    repeats: int
+    single_steps: int
+    batch_sizes: tuple[int, ...]
+    batch_seconds: float  # target duration of one batched repeat
+    ppo_timesteps: int
+    ppo_repeats: int
+    ppo_envs: int
+    ppo_overrides: dict[str, Any]  # empty = SB3 defaults
+    memory_n: int
+    memory_steps: int
+    memory_processes: str  # "each": one fresh process per id (clean RSS); "one": all in one
+
+    @classmethod
+    def full(cls) -> Settings:
+        return cls(
+            repeats=5,
+            single_steps=20_000,
+            batch_sizes=(1, 64, 1024, 8192),
+            batch_seconds=0.3,
+            ppo_timesteps=4096,
+            ppo_repeats=3,
+            ppo_envs=1,
+            ppo_overrides={},
+            memory_n=8192,
+            memory_steps=50,
+            memory_processes="each",
+        )
+
+    @classmethod
+    def quick(cls) -> Settings:
+        return cls(
+            repeats=2,
+            single_steps=300,
+            batch_sizes=(1, 64),
+            batch_seconds=0.01,
+            ppo_timesteps=64,
+            ppo_repeats=1,
+            ppo_envs=1,
+            # quick mode only checks that the pipeline runs: one tiny rollout and update
+            ppo_overrides={"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+            memory_n=256,
+            memory_steps=5,
+            memory_processes="one",
+        )

@@ -114,9 +114,7 @@ def finite_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
             f"{name} must be a finite array of numbers of shape {shape}, got {value!r}"
         ) from None
     if array.shape != shape:
-        raise ValueError(
-            f"{name} must be a finite array of shape {shape}, got shape {array.shape}"
-        )
+        raise ValueError(f"{name} must be a finite array of shape {shape}, got shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be a finite array (no NaN or inf), got {value!r}")
     return array

@@ -185,7 +185,9 @@ def test_proposition11_reference_configuration_and_speed():
     )
     T = 4 * math.pi * N
     along = sum(system.P_xi(p.nu_error) for p in result.primitives)
-    expected = G.mul_exp(g0, (sigma * T + 0.5 * rho * eps**2 * N * T) * system.xi_re + eps**2 * along)
+    expected = G.mul_exp(
+        g0, (sigma * T + 0.5 * rho * eps**2 * N * T) * system.xi_re + eps**2 * along
+    )
     np.testing.assert_allclose(result.g_ref[-1], expected, atol=1e-12)
     np.testing.assert_allclose(result.sigma[-1], sigma + eps**2 * N * rho, rtol=1e-14)
     # and the errors the proposition promises: xi_error* = O(eps), P_B(nu_error*) = O(eps)

@@ -191,7 +191,9 @@ def test_spectral_exponential_matches_expm_and_quadrature(X):
                 np.testing.assert_allclose(got[k], ref, rtol=1e-9, atol=1e-10)
 
 
-@pytest.mark.filterwarnings("ignore:The occurrence of roundoff error")  # the quad reference at 1e-13
+@pytest.mark.filterwarnings(
+    "ignore:The occurrence of roundoff error"
+)  # the quad reference at 1e-13
 def test_exponential_moments():
     a = np.array([0.0, 0.1j, 0.5 + 0.3j, 2j, -3.0, 1e-9, 0.99 / (2 * PI), 1.01 / (2 * PI)])
     T = 2 * PI

@@ -128,14 +128,20 @@ def test_conserved_quantities_with_rk45_reference():
             return np.concatenate([gd.ravel(), xid])
 
         xi0 = np.array([0.3, -0.5, 0.8])
-        sol = solve_ivp(rhs, (0, 10), np.concatenate([np.eye(3).ravel(), xi0]), rtol=1e-11, atol=1e-12)
+        sol = solve_ivp(
+            rhs, (0, 10), np.concatenate([np.eye(3).ravel(), xi0]), rtol=1e-11, atol=1e-12
+        )
         g1, xi1 = sol.y[:9, -1].reshape(3, 3), sol.y[9:, -1]
         assert np.isclose(s.kinetic_energy(xi1), s.kinetic_energy(xi0), rtol=1e-8)
-        assert np.allclose(s.spatial_momentum(g1, xi1), s.spatial_momentum(np.eye(3), xi0), atol=1e-8)
+        assert np.allclose(
+            s.spatial_momentum(g1, xi1), s.spatial_momentum(np.eye(3), xi0), atol=1e-8
+        )
 
 
 class TestBadInput:
-    @pytest.mark.parametrize("kw", [{"mass": 0}, {"inertia": -1}, {"arm": float("nan")}, {"mass": "x"}])
+    @pytest.mark.parametrize(
+        "kw", [{"mass": 0}, {"inertia": -1}, {"arm": float("nan")}, {"mass": "x"}]
+    )
     def test_planar_parameters(self, kw):
         name = next(iter(kw))
         with pytest.raises(ValueError, match=name):

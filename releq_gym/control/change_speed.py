@@ -180,15 +180,15 @@ def change_speed_steps(
     drift = G.log(G.inverse(g_start) @ g_mid @ G.exp(-TWO_PI * sigma * xi_re))
     # P_B in the basis {b_i, xi_re} (Remark 9): v = B c + d xi_re -> P_B v = B c; Ad_{exp(-2 pi sigma
     # xi_re)} maps span{b_i} to itself (Assumption 4) with matrix e^{-2 pi sigma M}
-    c = (data.basis_inv @ (nu_error + drift / eps**2))[:-1]
-    mu = -(data.exp_M.single(-TWO_PI * sigma) @ c)
+    c = (data.basis_inverse @ (nu_error + drift / eps**2))[:-1]
+    mu = -(data.exp_M_form.single(-TWO_PI * sigma) @ c)
     sigma_next = sigma + eps**2 * rho
     second = configuration_inversion(system, sigma_next, mu)
     g_end, xi_end = yield Segment(second.control(eps), TWO_PI, "configuration_inversion")
     g_end = np.array(g_end, dtype=float)
     xi_end = np.array(xi_end, dtype=float)
 
-    d = float(data.basis_inv[-1] @ nu_error)  # P_xi(nu_error) = d xi_re
+    d = float(data.basis_inverse[-1] @ nu_error)  # P_xi(nu_error) = d xi_re
     g0_next = G.mul_exp(g0, (2.0 * TWO_PI * sigma + TWO_PI * eps**2 * rho + eps**2 * d) * xi_re)
     xi_error_next, nu_error_next = errors(system, eps, sigma_next, g0_next, g_end, xi_end)
     return ChangeSpeedResult(

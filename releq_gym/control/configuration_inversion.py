@@ -38,7 +38,7 @@ class ConfigurationInversion:
     sigma: float
     mu: Array
     B: Array
-    system: MechanicalSystem = field(repr=False, compare=False, default=None)
+    system: MechanicalSystem = field(repr=False, compare=False)
 
     @property
     def w2(self) -> AnalyticSignal:
@@ -46,7 +46,9 @@ class ConfigurationInversion:
         m = self.mu.shape[0]
         half = (self.mu / (2.0 * math.pi))[None, :]  # mu sin^2 t / pi = mu (1 - cos 2t) / (2 pi)
         series = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([half, -half]))
-        return AnalyticSignal.exp_times(system_data(self.system).exp_M, -self.sigma, 0.0, series)
+        return AnalyticSignal.exp_times(
+            system_data(self.system).exp_M_form, -self.sigma, 0.0, series
+        )
 
     @property
     def u1(self) -> AnalyticSignal:
@@ -56,7 +58,7 @@ class ConfigurationInversion:
     @property
     def u2(self) -> AnalyticSignal:
         """``u^2 = F_{sigma Q}^{-1}[w^2]`` (Lemma 3), built on access."""
-        return F_Q_inverse(self.sigma * system_data(self.system).Q, self.w2)
+        return F_Q_inverse(self.sigma * system_data(self.system).Q_matrix, self.w2)
 
     def control(self, eps: float) -> AnalyticSignal:
         """``u = eps u^1 + eps^2 u^2 = eps^2 u^2``."""
@@ -67,11 +69,11 @@ class ConfigurationInversion:
         m = c.shape[0]
         p = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([c, -c]))
         p_dot = TrigSeries(np.array([2.0]), (2.0 * c)[None, :], np.zeros((1, m)))
-        X = -self.sigma * data.M
-        L = -self.sigma * data.Q + X
+        X = -self.sigma * data.M_matrix
+        L = -self.sigma * data.Q_matrix + X
         return (
-            L @ AnalyticSignal.exp_times(data.exp_M, -self.sigma, 0.0, p)
-        ) + AnalyticSignal.exp_times(data.exp_M, -self.sigma, 0.0, p_dot)
+            L @ AnalyticSignal.exp_times(data.exp_M_form, -self.sigma, 0.0, p)
+        ) + AnalyticSignal.exp_times(data.exp_M_form, -self.sigma, 0.0, p_dot)
 
     def b2(self, t: Array) -> Array:
         """``b^2(t) = B u^2(t)``, shape ``(len(t), n)``."""

@@ -66,9 +66,9 @@ def exponential_moments(a: Array, T: float, p_max: int) -> Array:
             out[p][large] = rec
     if small.any():
         powers = z[small][:, None] ** _SERIES_K  # (S, k)
-        p = np.arange(p_max + 1)
-        coefficients = 1.0 / (_FACTORIALS[:, None] * (p[None, :] + _SERIES_K[:, None] + 1))
-        values = (powers @ coefficients) * T ** (p + 1.0)  # (S, p)
+        orders = np.arange(p_max + 1)
+        coefficients = 1.0 / (_FACTORIALS[:, None] * (orders[None, :] + _SERIES_K[:, None] + 1))
+        values = (powers @ coefficients) * T ** (orders + 1.0)  # (S, p)
         for q in range(p_max + 1):
             out[q][small] = values[:, q]
     return out
@@ -251,7 +251,14 @@ class SpectralExponential:
         nu = np.atleast_1d(np.asarray(nu, dtype=float))
         if compiled:
             out = _trig_integral_kernel(
-                self._lambda, self._power, self._C, float(kappa), float(T), nu, kind == "sin", reverse
+                self._lambda,
+                self._power,
+                self._C,
+                float(kappa),
+                float(T),
+                nu,
+                kind == "sin",
+                reverse,
             )
             return out.reshape(nu.shape[0], self.size, self.size)
         lam = kappa * self._lambda  # (K,)

@@ -63,7 +63,7 @@ class SpeedInversion:
     residual_5: float
     residual_6: float
     B: Array
-    system: MechanicalSystem = field(repr=False, compare=False, default=None)
+    system: MechanicalSystem = field(repr=False, compare=False)
 
     @property
     def w1(self) -> AnalyticSignal:
@@ -74,14 +74,18 @@ class SpeedInversion:
     @property
     def u1(self) -> AnalyticSignal:
         """``u^1 = F_{sigma Q}^{-1}[w^1]`` (Lemma 3), built on access."""
-        return F_Q_inverse(self.sigma * system_data(self.system).Q, self.w1)
+        return F_Q_inverse(self.sigma * system_data(self.system).Q_matrix, self.w1)
 
     @property
     def u2(self) -> AnalyticSignal:
         """``u^2(t) = e^{sigma Q (t - 2 pi)} (chi + z) / (2 pi)``, built on access."""
         m = self.z.shape[0]
-        constant = TrigSeries(np.zeros(1), np.zeros((1, m)), ((self.chi + self.z) / (2 * math.pi))[None, :])
-        return AnalyticSignal.exp_times(system_data(self.system).exp_Q, self.sigma, -2 * math.pi, constant)
+        constant = TrigSeries(
+            np.zeros(1), np.zeros((1, m)), ((self.chi + self.z) / (2 * math.pi))[None, :]
+        )
+        return AnalyticSignal.exp_times(
+            system_data(self.system).exp_Q_form, self.sigma, -2 * math.pi, constant
+        )
 
     @property
     def alpha(self) -> Array:
@@ -97,14 +101,14 @@ class SpeedInversion:
         a = self.w1_sine_amplitudes  # (K, m)
         nu = np.arange(1.0, a.shape[0] + 1.0)
         data = system_data(self.system)
-        trig = TrigSeries(nu, -eps * self.sigma * (a @ data.Q.T), eps * nu[:, None] * a)
+        trig = TrigSeries(nu, -eps * self.sigma * (a @ data.Q_matrix.T), eps * nu[:, None] * a)
         constant = TrigSeries(
             np.zeros(1),
             np.zeros((1, a.shape[1])),
             ((eps * eps / (2.0 * math.pi)) * (self.chi + self.z))[None, :],
         )
         return AnalyticSignal.trig(trig) + AnalyticSignal.exp_times(
-            data.exp_Q, self.sigma, -2.0 * math.pi, constant
+            data.exp_Q_form, self.sigma, -2.0 * math.pi, constant
         )
 
     def b1(self, t: Array) -> Array:

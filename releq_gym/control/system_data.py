@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
@@ -59,11 +60,45 @@ class SystemData:
     tables: dict = field(default_factory=dict, repr=False)
     verified: set = field(default_factory=set, repr=False)
 
+    @property
+    def Q_matrix(self) -> Array:
+        """``Q`` (``ValueError`` when Assumption 1 fails and there is none)."""
+        return _present(self.Q, "Q", "assumption 1")
+
+    @property
+    def M_matrix(self) -> Array:
+        """``M`` (``ValueError`` when Assumption 4 fails and there is none)."""
+        return _present(self.M, "M", "assumption 4")
+
+    @property
+    def exp_Q_form(self) -> SpectralExponential:
+        """``exp_Q`` (``ValueError`` when Assumption 1 fails)."""
+        return _present(self.exp_Q, "Q", "assumption 1")
+
+    @property
+    def exp_M_form(self) -> SpectralExponential:
+        """``exp_M`` (``ValueError`` when Assumption 4 fails)."""
+        return _present(self.exp_M, "M", "assumption 4")
+
+    @property
+    def basis_inverse(self) -> Array:
+        """``basis_inv`` (``ValueError`` unless m = n - 1 and the standing assumption holds)."""
+        return _present(self.basis_inv, "the basis {b_i, xi_re}", "assumption 5 or standing")
+
     def require(self, system: MechanicalSystem, names: tuple[str, ...]) -> None:
         """``system.require(*names)`` once per system (the report does not change)."""
         if names not in self.verified:
             system.require(*names)
             self.verified.add(names)
+
+
+_T = TypeVar("_T")
+
+
+def _present(value: _T | None, what: str, assumption: str) -> _T:
+    if value is None:
+        raise ValueError(f"{what} does not exist: {assumption} fails")
+    return value
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..validation import positive_int
 from .system import MechanicalSystem
 
 Array = np.ndarray
@@ -54,8 +55,7 @@ def rkmk4_step(
     Returns:
         ``(g, xi)`` at ``t + dt``.
     """
-    if substeps < 1:
-        raise ValueError(f"substeps must be >= 1, got {substeps}")
+    substeps = positive_int("substeps", substeps)
     G, I, Iinv = system.group, system.inertia, system.inertia_inv
     Fu = np.zeros(system.n) if u is None else system.forces @ np.asarray(u, dtype=float)
     h = dt / substeps
@@ -72,8 +72,8 @@ def rkmk4_step(
             xi_stage = Iinv @ (G.Ad(H).T @ lam)
             k_theta.append(G.dexpinv(-theta, xi_stage))
             k_lam.append(G.Ad(G.inverse(H)).T @ Fu)
-        theta = h * sum(b * k for b, k in zip(RK4_B, k_theta))
-        lam = lam0 + h * sum(b * k for b, k in zip(RK4_B, k_lam))
+        theta = h * sum((b * k for b, k in zip(RK4_B, k_theta)), np.zeros(system.n))
+        lam = lam0 + h * sum((b * k for b, k in zip(RK4_B, k_lam)), np.zeros(system.n))
         H = G.exp(theta)
         g = G.mul_exp(g, theta)
         xi = Iinv @ (G.Ad(H).T @ lam)

@@ -294,3 +294,134 @@ def test_python_dash_m_entry_point_reports_errors_in_one_line() -> None:
     )
     assert done.returncode == 2
     assert done.stderr.strip().count("\n") == 0 and "unknown environment id" in done.stderr
+
+
+# ------------------------------------------------------------------- zoo spellings, zoo runs
+def _zoo_train(*extra: str) -> list[str]:
+    return [
+        "train", "--algo", "ppo", "--env", ENV, "-n", "256", "--eval-freq", "0",
+        "--checkpoint-freq", "256", "--no-progress", *SHORT, *extra,
+    ]  # fmt: skip
+
+
+ZOO_TINY = ["n_envs:2", "n_steps:128", "batch_size:64", "n_epochs:1"]
+
+
+@pytest.fixture(scope="module")
+def zoo_logs(tmp_path_factory: Any) -> Path:
+    """``releq train -f LOGS`` twice: the zoo's ``--hyperparams k:v`` and ``--conf-file``."""
+    logs = tmp_path_factory.mktemp("zoo") / "logs"
+    conf = logs.parent / "mine.yml"
+    entries = yaml.safe_load((ROOT / "experiments" / "hyperparams" / "ppo.yml").read_text())
+    conf.write_text(yaml.safe_dump({ENV: {**entries[ENV], "gamma": 0.9}}))
+    assert main(_zoo_train("-f", str(logs), "--hyperparams", *ZOO_TINY)) == 0
+    assert (
+        main(_zoo_train("-f", str(logs), "--conf-file", str(conf), "--hyperparams", *ZOO_TINY)) == 0
+    )
+    return logs
+
+
+def test_log_folder_numbers_runs_as_the_zoo(zoo_logs: Path) -> None:
+    runs = sorted(p.name for p in (zoo_logs / "ppo").iterdir())
+    assert runs == [f"{ENV}_1", f"{ENV}_2"]
+    first = yaml.safe_load((zoo_logs / "ppo" / f"{ENV}_1" / "config.yml").read_text())
+    second = yaml.safe_load((zoo_logs / "ppo" / f"{ENV}_2" / "config.yml").read_text())
+    assert first["hyperparams"]["n_steps"] == second["hyperparams"]["n_steps"] == 128
+    file = yaml.safe_load((ROOT / "experiments" / "hyperparams" / "ppo.yml").read_text())
+    assert first["hyperparams"]["gamma"] == file[ENV]["gamma"]
+    assert second["hyperparams"]["gamma"] == 0.9  # from --conf-file
+    assert first["timesteps"] == 256  # -n
+
+
+def test_log_folder_resume_continues_the_latest_run(zoo_logs: Path) -> None:
+    assert main(_zoo_train("-f", str(zoo_logs), "--hyperparams", *ZOO_TINY, "--resume")) == 2
+    # the latest run (_2) was trained from --conf-file: resuming it without the file is refused
+    conf = zoo_logs.parent / "mine.yml"
+    argv = _zoo_train("-f", str(zoo_logs), "--hyperparams", str(conf), "--override", *ZOO_TINY)
+    assert main([*argv, "--resume"]) == 0  # --hyperparams FILE: the same as --conf-file
+    assert sorted(p.name for p in (zoo_logs / "ppo").iterdir()) == [f"{ENV}_1", f"{ENV}_2"]
+
+
+def test_hyperparams_argument_forms(tmp_path: Path) -> None:
+    import argparse
+
+    from experiments.commands.common import UsageError
+    from experiments.commands.train import hyperparams_file_and_overrides
+
+    plain = tmp_path / "params"  # an existing file without a YAML suffix
+    plain.write_text(f"{ENV}: {{}}\n")
+
+    def forms(
+        hyperparams: list[str] | None, conf: str | None = None, override: list[str] | None = None
+    ) -> Any:
+        args = argparse.Namespace(hyperparams=hyperparams, conf_file=conf, override=override)
+        return hyperparams_file_and_overrides(args)
+
+    assert forms([str(plain)]) == (str(plain), {})
+    assert forms(["n_steps:64", "gamma:0.9"]) == (None, {"n_steps": 64, "gamma": 0.9})
+    assert forms(["learning_rate:3e-4"])[1] == {"learning_rate": 3e-4}  # a float, not a string
+    assert forms(None, str(plain), ["n_steps:8"]) == (str(plain), {"n_steps": 8})
+    with pytest.raises(UsageError, match="not found"):
+        forms([str(tmp_path / "missing.yaml")])
+    with pytest.raises(UsageError, match="--conf-file"):
+        forms([str(plain)], str(plain))
+    with pytest.raises(UsageError, match="'oops'"):
+        forms(["n_steps:64", "oops"])
+
+
+def test_rl_zoo3_enjoy_reads_a_run_of_releq_train(zoo_logs: Path) -> None:
+    pytest.importorskip("rl_zoo3")
+    done = subprocess.run(
+        [
+            sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", ENV, "-f",
+            str(zoo_logs), "--exp-id", "1", "-n", "300", "--no-render", "--gym-packages",
+            "releq_gym",
+        ],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Episode Length 256" in done.stdout  # the run's env_kwargs (duration 8 pi) were applied
+
+
+def test_evaluate_a_run_of_rl_zoo3_train(capsys: Any, tmp_path: Path) -> None:
+    pytest.importorskip("rl_zoo3")
+    logs = tmp_path / "zoo_logs"
+    done = subprocess.run(
+        [
+            sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", ENV, "-n", "256",
+            "-f", str(logs), "--gym-packages", "releq_gym", "-conf",
+            str(ROOT / "experiments" / "hyperparams" / "ppo.yml"), "--eval-freq", "-1",
+            "--hyperparams", *ZOO_TINY, "--env-kwargs", f"duration:{8 * math.pi}",
+        ],
+        capture_output=True, text=True, timeout=600, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    run_dir = logs / "ppo" / f"{ENV}_1"
+    capsys.readouterr()
+    code, out, err = run_cli(
+        capsys, "evaluate", "--agent", "ppo", "--model", str(run_dir), "--env", ENV,
+        "--episodes", "1", "--json", "--no-progress", *SHORT,
+    )  # fmt: skip
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["agent_info"]["layout"] == "zoo"
+    assert payload["agent_info"]["normalization"] == str(run_dir / ENV / "vecnormalize.pkl")
+    assert math.isfinite(payload["episodes"][0]["return"])
+
+
+def test_benchmark_configs_by_name_from_another_directory(tmp_path: Path) -> None:
+    script = Path(sys.executable).with_name("releq")
+    listing = subprocess.run(
+        [str(script), "benchmark", "--list-configs"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )  # fmt: skip
+    assert listing.returncode == 0, listing.stderr
+    names = [line.split()[0] for line in listing.stdout.splitlines() if line.strip()]
+    assert {"smoke", "standard"} <= set(names)
+    done = subprocess.run(
+        [str(script), "benchmark", "--config", "smoke", "--out", "bench", "--no-progress"],
+        capture_output=True, text=True, timeout=600, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    table = (tmp_path / "bench" / "benchmark.md").read_text()
+    assert "| zero | ReleqSatellite-v0 | 2 episodes |" in table

@@ -30,6 +30,8 @@ import math
 import statistics
 import sys
 import time
+from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -42,10 +44,13 @@ TARGET_RATIO = 2.0
 
 
 def _episode(
-    env: gym.Env, agent: SpeedControlAgent | None, seed: int, clock=time.perf_counter
-) -> float:  # noqa: ANN001
+    env: gym.Env,
+    agent: SpeedControlAgent | None,
+    seed: int,
+    clock: Callable[[], float] = time.perf_counter,
+) -> float:
     obs, info = env.reset(seed=seed)
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    zero = np.zeros(env.action_space.shape or (), dtype=np.float32)
     start = clock()
     if agent is not None:
         agent.reset(obs, info)
@@ -101,11 +106,12 @@ def measure_range(env_id: str, episodes: int, grid_step: float = 0.025) -> dict[
         total = 0.0
         while True:
             obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
-            total += reward
+            total += float(reward)
             if terminated or truncated:
                 break
         returns.append(total)
-    max_force = env.unwrapped.max_force
+    base: Any = env.unwrapped
+    max_force = float(base.max_force)
     env.close()
     return {
         "max_force": max_force,
@@ -142,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
     for env_id in env_ids:
         env = gym.make(env_id)
         agent = SpeedControlAgent(env, epsilon=0.1)
-        build = build_cost(env.unwrapped.system, 10 * repeats)
+        base: Any = env.unwrapped
+        build = build_cost(base.system, 10 * repeats)
         _episode(env, None, 0)  # warm-up (JIT, caches)
         _episode(env, agent, 0)
         times: dict[str, list[float]] = {"zero": [], "agent": [], "zero_wall": [], "agent_wall": []}
@@ -153,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
             times["agent_wall"].append(_episode(env, agent, r))
         zero, scripted = statistics.median(times["zero"]), statistics.median(times["agent"])
         wall = statistics.median(times["agent_wall"]) / statistics.median(times["zero_wall"])
-        steps = env.unwrapped.max_episode_steps
+        steps = int(base.max_episode_steps)
         ratio = scripted / zero
         failed |= ratio > TARGET_RATIO
         print(

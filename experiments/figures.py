@@ -94,7 +94,8 @@ def env_run(env_id: str, rho: float, sigma0: float, n: int) -> Run:
     xib = np.array([p[0].xi_start] + [q.xi_end for q in p])
     tb = 4 * math.pi * np.arange(len(sigma))
     label = f"{env_id}, scripted agent (64 steps / 2 pi)"
-    print(f"  {env_id}: peak |u| {agent.peak_force:.3f} (max_force {env.unwrapped.max_force:g})")
+    max_force = float(agent.max_force)
+    print(f"  {env_id}: peak |u| {agent.peak_force:.3f} (max_force {max_force:g})")
     return Run(np.array(ts), np.array(gs), np.array(xis), tb, sigma, xib, label)
 
 

@@ -56,7 +56,7 @@ def open_loop_return(env: gym.Env, actions: np.ndarray, seed: int) -> float:
     Stops early if the episode ends; runs zero actions after the sequence if it is shorter.
     """
     env.reset(seed=seed)
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    zero = np.zeros(env.action_space.shape or (), dtype=np.float32)
     total = 0.0
     k = 0
     while True:
@@ -157,7 +157,7 @@ def bias_table(
     ]
     for env_id in releq_gym.env_ids() if env_ids is None else env_ids:
         env = gym.make(env_id)
-        steps = int(env.spec.max_episode_steps)
+        steps = _episode_steps(env)
         shape = env.action_space.shape or (1,)
         for seed in seeds:
             cells = [open_loop_return(env, np.zeros((steps, *shape), np.float32), seed)]
@@ -172,6 +172,14 @@ def bias_table(
             lines.append(f"| {env_id} | {seed} | " + " | ".join(f"{c:.4g}" for c in cells) + " |")
         env.close()
     return "\n".join(lines)
+
+
+def _episode_steps(env: gym.Env) -> int:
+    """The episode length the registered time limit allows."""
+    limit = env.spec.max_episode_steps if env.spec is not None else None
+    if limit is None:
+        raise ValueError(f"{env}: no time limit; landscape needs a fixed episode length")
+    return int(limit)
 
 
 def _table(rows: list[dict[str, Any]]) -> str:

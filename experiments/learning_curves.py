@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,14 +27,15 @@ from .stats import stratified_bootstrap_ci
 __all__ = ["load_curves", "plot_learning_curves", "validation_levels", "main"]
 
 
-def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, Any]]:
     """Validation curves per (agent label, env id), aligned on the timesteps all seeds share.
 
     Returns:
-        ``{(label, env): {"timesteps": (T,), "returns": (S, T), "speed_errors": (S, T)}}``.
+        ``{(label, env): {"timesteps": (T,), "returns": (S, T), "speed_errors": (S, T),
+        "episodes": validation episodes per point, "env_kwargs": the runs' env keywords}}``.
     """
     runs = Path(benchmark_dir) / "runs"
-    curves: dict[tuple[str, str], dict[str, np.ndarray]] = {}
+    curves: dict[tuple[str, str], dict[str, Any]] = {}
     for label_dir in sorted(p for p in runs.glob("*") if p.is_dir()):
         for env_dir in sorted(p for p in label_dir.glob("*") if p.is_dir()):
             per_seed = []
@@ -67,7 +69,7 @@ def load_curves(benchmark_dir: str | Path) -> dict[tuple[str, str], dict[str, np
     return curves
 
 
-def _run_config(seed_dir: Path) -> dict:
+def _run_config(seed_dir: Path) -> dict[str, Any]:
     """The run's ``config.yml`` (``{}`` without one; :class:`ConfigError` naming it if corrupt)."""
     from agents.errors import ConfigError
     from agents.io import read_yaml
@@ -82,8 +84,8 @@ def _run_config(seed_dir: Path) -> dict:
 
 
 def validation_levels(
-    env_id: str, episodes: int, env_kwargs: dict | None = None, algo: str = "scripted"
-) -> dict[str, float]:
+    env_id: str, episodes: int, env_kwargs: dict[str, Any] | None = None, algo: str = "scripted"
+) -> dict[str, Any]:
     """Mean return and median final speed error of an untrained agent on the validation seeds.
 
     Args:
@@ -149,9 +151,9 @@ def plot_learning_curves(benchmark_dir: str | Path, out: str | Path | None = Non
     first = {env: next(d for (_l, e), d in sorted(curves.items()) if e == env) for env in envs}
     levels, zero_levels = {}, {}
     for env in envs:
-        spec = (env, first[env]["episodes"], first[env]["env_kwargs"])
-        levels[env] = validation_levels(*spec, algo="scripted")
-        zero_levels[env] = validation_levels(*spec, algo="zero")
+        episodes, env_kwargs = int(first[env]["episodes"]), dict(first[env]["env_kwargs"])
+        levels[env] = validation_levels(env, episodes, env_kwargs, algo="scripted")
+        zero_levels[env] = validation_levels(env, episodes, env_kwargs, algo="zero")
     fig, axes = plt.subplots(2, len(envs), figsize=(5.5 * len(envs), 7), squeeze=False)
     for j, env in enumerate(envs):
         top, bottom = axes[0, j], axes[1, j]

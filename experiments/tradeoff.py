@@ -107,7 +107,8 @@ def _episode(env_id: str, make, duration: float, initial: float, target: float) 
         )
     finally:
         env.close()
-    dt = float(env.unwrapped.dt)
+    base: Any = env.unwrapped
+    dt = float(base.dt)
     t_hit = metrics["time_to_target"]
     effort = peak = 0.0
     for t, u in env.log:
@@ -405,6 +406,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     out: Path = results if args.out is None else args.out
     env_ids: list[str] = list(releq_gym.env_ids()) if args.envs is None else list(args.envs)
 
+    eps_values: tuple[float, ...]
+    mpc_settings: list[tuple[str, dict[str, Any]]]
     if args.quick:
         eps_values = (0.1, 0.3)
         mpc_settings = [("H=10x4", {"horizon": 10}), ("H=25x4", {"horizon": 25})]
@@ -434,7 +437,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from agents.evaluation import SPEED_TOLERANCE
 
     command = "python -m experiments.tradeoff" + (" --quick" if args.quick else "")
-    weights = gym.make(env_ids[0]).unwrapped.reward_weights
+    first: Any = gym.make(env_ids[0]).unwrapped
+    weights = first.reward_weights
     header = (
         f"# Time to target vs control effort\n\n`{command}` (initial speed {args.initial}, target "
         f"{args.target}, speed tolerance {SPEED_TOLERANCE}), {started} UTC, {elapsed:.0f} s. One "

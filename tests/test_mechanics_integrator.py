@@ -6,32 +6,47 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from releq_gym.lie import SE3
 from releq_gym.mechanics import rkmk4_step
 from releq_gym.mechanics.kernels import kernel_arrays, rkmk4_batch
-from releq_gym.systems import planar_body, satellite
+from releq_gym.systems import planar_body, satellite, underwater_vehicle
 
 SYSTEMS = {"satellite": satellite((1.0, 2.0, 2.5)), "planar": planar_body(1.5, 0.8, 1.2)}
+#: systems the NumPy reference integrates (every group), beyond those of the compiled kernels
+GENERAL_SYSTEMS = {
+    **SYSTEMS,
+    "underwater": underwater_vehicle(),
+    "underwater_moved": underwater_vehicle().in_body_frame(
+        SE3.exp(np.array([0.2, -0.4, 0.3, 0.5, -0.1, 0.2]))
+    ),
+}
+INITIAL = {
+    3: (np.array([0.4, -0.7, 0.9]), np.array([0.3, -0.2])),
+    6: (np.array([0.4, -0.7, 0.9, 0.6, -0.2, 0.3]), np.array([0.3, -0.2, 0.1, 0.4, -0.3])),
+}
 
 
 def _exact(system, g0, xi0, u, T):
     Bu = system.B @ u
+    k = system.group.matrix_dim
 
     def rhs(t, y):
-        g, xi = y[:9].reshape(3, 3), y[9:]
+        g, xi = y[: k * k].reshape(k, k), y[k * k :]
         return np.concatenate([(g @ system.group.hat(xi)).ravel(), system.velocity_rhs(xi) + Bu])
 
     y = solve_ivp(rhs, (0, T), np.concatenate([g0.ravel(), xi0]), rtol=1e-13, atol=1e-13).y[:, -1]
-    return y[:9].reshape(3, 3), y[9:]
+    return y[: k * k].reshape(k, k), y[k * k :]
 
 
-@pytest.mark.parametrize("name", SYSTEMS)
+@pytest.mark.parametrize("name", GENERAL_SYSTEMS)
 def test_fourth_order_convergence(name):
-    s = SYSTEMS[name]
-    xi0, u = np.array([0.4, -0.7, 0.9]), np.array([0.3, -0.2])
-    g_ex, xi_ex = _exact(s, np.eye(3), xi0, u, 2.0)
+    s = GENERAL_SYSTEMS[name]
+    xi0, u = INITIAL[s.n]
+    identity = s.group.identity()
+    g_ex, xi_ex = _exact(s, identity, xi0, u, 2.0)
     errors = []
     for n in (8, 16, 32):
-        g, xi = np.eye(3), xi0.copy()
+        g, xi = identity, xi0.copy()
         for _ in range(n):
             g, xi = rkmk4_step(s, g, xi, u, 2.0 / n)
         errors.append((np.abs(xi - xi_ex).max(), np.abs(g - g_ex).max()))
@@ -78,11 +93,12 @@ def test_zero_force_invariants_over_long_runs(name):
 
 def test_relative_equilibrium_is_exact():
     """On xi_re with zero force the integrator reproduces g0 exp(t sigma xi_re)."""
-    for s in SYSTEMS.values():
-        g, xi = np.eye(3), 0.7 * s.xi_re
+    for name, s in GENERAL_SYSTEMS.items():
+        g, xi = s.group.identity(), 0.7 * s.xi_re
         for _ in range(100):
             g, xi = rkmk4_step(s, g, xi, None, 0.1)
-        assert np.allclose(xi, 0.7 * s.xi_re, atol=1e-14)
+        # in a moved frame the inertia is full and the (unstable) glide amplifies rounding
+        assert np.allclose(xi, 0.7 * s.xi_re, atol=1e-14 if name in SYSTEMS else 1e-12)
         assert np.allclose(g, s.group.exp(7.0 * s.xi_re), atol=1e-12)
 
 

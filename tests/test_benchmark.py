@@ -225,6 +225,9 @@ def test_unreachable_address_is_a_clear_error(tmp_path: Path) -> None:
             run_benchmark(config, tmp_path / "out", backend="ray", address=address)
     with pytest.raises(ConfigError, match="--address 'nowhere'"):
         check_address("nowhere")
+    if "RAY_ADDRESS" not in os.environ:  # auto: no cluster runs here
+        with pytest.raises(ConfigError, match="--address 'auto': cannot connect"):
+            run_benchmark(config, tmp_path / "out", backend="ray", address="auto")
     assert not (tmp_path / "out" / "sessions.json").exists()  # no session was started
 
 

@@ -61,20 +61,26 @@ def run_cells(
     threads: int = 1,
     address: str | None = None,
     max_retries: int = 3,
+    started: Callable[[], None] | None = None,
 ) -> None:
     """Run every cell of ``todo`` on ``backend``, calling ``done`` as each one ends.
+
+    ``started()`` is called once the backend is ready (Ray connected), before the first cell.
 
     Raises:
         ConfigError: For an unknown backend, a missing Ray installation or an unreachable
             ``address``.
     """
     check_backend(backend, address)
+    on_ready = started or (lambda: None)
     if not todo:
+        on_ready()
         return
     if backend == "local":
+        on_ready()
         _run_local(todo, out, done, jobs, threads)
     else:
-        _run_ray(todo, out, done, jobs, threads, address, max_retries)
+        _run_ray(todo, out, done, jobs, threads, address, max_retries, on_ready)
 
 
 def check_backend(backend: str, address: str | None = None) -> None:
@@ -187,7 +193,7 @@ def ray_session(
         check_address(address)
         try:
             ray.init(address=address, **quiet)
-        except ConnectionError as error:
+        except (ConnectionError, RuntimeError, TimeoutError, ValueError) as error:
             raise ConfigError(
                 f"--address {address!r}: cannot connect to a Ray cluster ({error})"
             ) from None
@@ -207,11 +213,13 @@ def _run_ray(
     threads: int,
     address: str | None,
     max_retries: int,
+    on_ready: Callable[[], None],
 ) -> None:
     from .cell import execute_run
 
     import_ray()
     with ray_session(address, num_cpus=jobs * threads) as ray:
+        on_ready()
         task = ray.remote(num_cpus=threads, max_retries=max_retries, retry_exceptions=False)(
             execute_run
         )

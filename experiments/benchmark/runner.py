@@ -81,7 +81,12 @@ def run_benchmark(
         count["done"] += 1
         say(spec.describe(), count["done"], len(runs))
 
-    session.start(planned=len(todo))
+    started = {"yes": False}
+
+    def start() -> None:
+        session.start(planned=len(todo))
+        started["yes"] = True
+
     finished = False
     try:
         run_cells(
@@ -93,9 +98,11 @@ def run_benchmark(
             threads=threads,
             address=address,
             max_retries=max_retries,
+            started=start,
         )
         finished = True
     finally:
-        session.finish(finished)
-        write_failures(out, failures)
+        if started["yes"]:
+            session.finish(finished)
+            write_failures(out, failures)
     return write_tables(config, out, reps=reps)

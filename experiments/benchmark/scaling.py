@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -39,10 +40,16 @@ def _run(config: str, backend: str, jobs: int, root: Path) -> dict[str, Any]:
         "--jobs", str(jobs), "--backend", backend, "--no-progress",
     ]  # fmt: skip
     start = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, text=True)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _stdout, stderr = process.communicate()
+    except BaseException:
+        process.send_signal(signal.SIGINT)  # the command stops its Ray instance on Ctrl-C
+        process.communicate(timeout=120)
+        raise
     wall = time.perf_counter() - start
-    if done.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}): {done.stderr[-500:]}")
+    if process.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed ({process.returncode}): {stderr[-500:]}")
     sessions = json.loads((out / "sessions.json").read_text())
     return {
         "wall_seconds": wall,

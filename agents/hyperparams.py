@@ -39,11 +39,13 @@ from .expressions import parse_expression
 from .io import read_yaml
 
 __all__ = [
+    "BOUNDS",
     "EXPRESSION_KEYS",
     "LinearSchedule",
     "ProcessedHyperparams",
     "SCHEDULE_KEYS",
     "UNSUPPORTED_KEYS",
+    "check_bounds",
     "load_hyperparams",
     "preprocess_hyperparams",
 ]
@@ -158,6 +160,53 @@ def _schedule(key: str, value: str) -> LinearSchedule:
     return LinearSchedule(initial)
 
 
+#: Algorithm keywords checked before they reach SB3: key -> (kind, lower bound, upper bound,
+#: lower bound inclusive). ``int`` keys take integers, ``float`` keys numbers.
+BOUNDS: dict[str, tuple[type, float, float, bool]] = {
+    "n_steps": (int, 1, math.inf, True),
+    "batch_size": (int, 1, math.inf, True),
+    "n_epochs": (int, 1, math.inf, True),
+    "buffer_size": (int, 1, math.inf, True),
+    "learning_starts": (int, 0, math.inf, True),
+    "policy_delay": (int, 1, math.inf, True),
+    "target_update_interval": (int, 1, math.inf, True),
+    "sde_sample_freq": (int, -1, math.inf, True),
+    "gamma": (float, 0.0, 1.0, False),
+    "gae_lambda": (float, 0.0, 1.0, True),
+    "tau": (float, 0.0, 1.0, False),
+    "learning_rate": (float, 0.0, math.inf, False),
+    "clip_range": (float, 0.0, math.inf, False),
+    "vf_coef": (float, 0.0, math.inf, True),
+    "max_grad_norm": (float, 0.0, math.inf, False),
+    "target_policy_noise": (float, 0.0, math.inf, True),
+    "target_noise_clip": (float, 0.0, math.inf, True),
+}
+
+
+def check_bounds(params: Mapping[str, Any]) -> None:
+    """Raise :class:`ConfigError` naming the key for a value of :data:`BOUNDS` that is of the wrong
+    kind, not finite or out of range (schedules, strings such as ``ent_coef: auto`` and keys not
+    in :data:`BOUNDS` are left to the algorithm)."""
+    for key, (kind, low, high, low_inclusive) in BOUNDS.items():
+        if (
+            key not in params
+            or isinstance(params[key], (LinearSchedule, str))
+            or callable(params[key])
+        ):
+            continue
+        value = params[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"hyperparameter {key!r} must be a number, got {value!r}")
+        if kind is int and value != int(value):
+            raise ConfigError(f"hyperparameter {key!r} must be an integer, got {value!r}")
+        above = value >= low if low_inclusive else value > low
+        if not (math.isfinite(value) and above and value <= high):
+            bracket = "[" if low_inclusive else "("
+            raise ConfigError(
+                f"hyperparameter {key!r} must lie in {bracket}{low:g}, {high:g}], got {value!r}"
+            )
+
+
 def _normalize(value: Any) -> tuple[bool, dict[str, Any]]:
     if isinstance(value, str):
         parsed = parse_expression(value, "normalize")
@@ -219,6 +268,10 @@ def preprocess_hyperparams(
         value = params.get(key)
         if isinstance(value, str):
             params[key] = _schedule(key, value)
+    check_bounds(params)
+    for key, (kind, _low, _high, _inclusive) in BOUNDS.items():
+        if kind is int and isinstance(params.get(key), float):
+            params[key] = int(params[key])
     if isinstance(params.get("train_freq"), list):
         params["train_freq"] = tuple(params["train_freq"])
     noise_type = params.pop("noise_type", None)

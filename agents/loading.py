@@ -35,7 +35,7 @@ import re
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -45,6 +45,9 @@ from .hyperparams import preprocess_hyperparams
 from .io import read_yaml
 from .registry import SB3_ALGOS
 from .zoo import find_zoo_model, read_zoo_yaml
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 __all__ = [
     "ModelFiles",
@@ -59,13 +62,13 @@ __all__ = [
 ]
 
 
-def algo_class(algo: str) -> type:
+def algo_class(algo: str) -> type[BaseAlgorithm]:
     """The SB3 class of an algorithm name (``ppo`` -> ``PPO``)."""
     if algo not in SB3_ALGOS:
         raise ValueError(f"unknown algorithm {algo!r} (known: {', '.join(SB3_ALGOS)})")
     import stable_baselines3 as sb3
 
-    cls: type = getattr(sb3, algo.upper())
+    cls: type[BaseAlgorithm] = getattr(sb3, algo.upper())
     return cls
 
 

@@ -268,7 +268,8 @@ class TrainingRun:
     def save_evaluations(self) -> None:
         """Write ``evaluations.npz`` atomically."""
         buffer = io.BytesIO()
-        np.savez(buffer, **{k: np.asarray(v) for k, v in self.evaluations.items()})
+        arrays: dict[str, Any] = {k: np.asarray(v) for k, v in self.evaluations.items()}
+        np.savez(buffer, **arrays)
         atomic_write_bytes(self.out_dir / "evaluations.npz", buffer.getvalue())
 
     # -- checkpoints

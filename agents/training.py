@@ -21,8 +21,9 @@ import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import gymnasium as gym
 import numpy as np
 
 from .env_factory import make_eval_env, make_train_env
@@ -33,6 +34,9 @@ from .loading import algo_class, detect_algo, load_normalizer
 from .provenance import environment_info
 from .runs import RunLock, RunRecoveryWarning, TrainingRun, jsonable
 from .zoo import write_zoo_files
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 __all__ = ["TrainResult", "train"]
 
@@ -55,7 +59,12 @@ class TrainResult:
 
 
 def _load_checkpoint(
-    run: TrainingRun, cls: type, venv: Any, normalize: bool, algo: str, say: Callable[[str], None]
+    run: TrainingRun,
+    cls: type[BaseAlgorithm],
+    venv: Any,
+    normalize: bool,
+    algo: str,
+    say: Callable[[str], None],
 ) -> tuple[Any, Any, int] | None:
     """Load the best usable checkpoint: ``(model, venv, timesteps)`` or ``None`` if there is none.
 
@@ -87,7 +96,7 @@ def _load_checkpoint(
                 statistics.training = True
                 env = statistics
             try:
-                model = cls.load(model_file, env=env, device="cpu")
+                model: Any = cls.load(model_file, env=env, device="cpu")
             except (KeyError, ValueError, TypeError, RuntimeError, EOFError) as error:
                 raise ConfigError(f"{model_file}: cannot be loaded ({error})") from None
             if "replay_buffer" in files:
@@ -191,9 +200,11 @@ def train(
     all_env_kwargs = {**hp_probe.env_kwargs, **dict(env_kwargs or {})}
     try:
         probe = make_eval_env(env_id, all_env_kwargs)
-    except TypeError as error:
+    except (TypeError, ValueError) as error:
         raise ConfigError(f"env_kwargs for {env_id}: {error}") from None
-    n_actions = int(np.prod(probe.action_space.shape))
+    except gym.error.Error as error:
+        raise ConfigError(f"env_id {env_id!r}: {error}") from None
+    n_actions = int(np.prod(probe.action_space.shape or ()))
     probe.close()
     hp = preprocess_hyperparams(raw, n_actions=n_actions)
     if timesteps is not None and (isinstance(timesteps, bool) or not isinstance(timesteps, int)):
@@ -237,7 +248,7 @@ def train(
 
 
 def _train_locked(
-    cls: type,
+    cls: type[BaseAlgorithm],
     algo: str,
     env_id: str,
     out: Path,

@@ -24,7 +24,7 @@ from agents.evaluation import (
     validation_seeds,
 )
 
-SHORT = {"duration": 8 * math.pi}  # 256 steps
+SHORT: dict[str, Any] = {"duration": 8 * math.pi}  # 256 steps
 
 
 class ScriptedSpeedEnv(gym.Env):
@@ -134,7 +134,8 @@ def test_zero_agent_in_the_real_environments(env_id: str) -> None:
     assert math.isinf(off["time_to_target"])
     assert off["final_speed_error"] == pytest.approx(0.05, abs=1e-9)
     # raw return = - sum dt w_speed (speed - target)^2 over the steps
-    w = env.unwrapped.reward_weights["speed"] if "speed" in env.unwrapped.reward_weights else None
+    weights: Any = getattr(env.unwrapped, "reward_weights")  # noqa: B009
+    w = weights["speed"] if "speed" in weights else None
     if w is not None:
         assert off["return"] == pytest.approx(-w * 0.05**2 * 8 * math.pi, rel=1e-6)
 
@@ -148,7 +149,7 @@ def test_return_is_the_raw_sum_of_rewards() -> None:
     total, done = 0.0, False
     while not done:
         obs, r, term, trunc, info = env.step(agent.act(obs, info))
-        total += r
+        total += float(r)
         done = term or trunc
     assert m["return"] == pytest.approx(total, rel=0, abs=0)
 
@@ -214,7 +215,8 @@ def test_sb3_adapter_normalises_with_frozen_statistics(tmp_path: Any) -> None:
     agent = SB3Agent(model, frozen)
     env = gym.make("ReleqSatellite-v0", **SHORT)
     obs, info = env.reset(seed=10_000)
-    expected, _ = model.predict(venv.normalize_obs(obs[None])[0], deterministic=True)
+    normalized: Any = venv.normalize_obs(obs[None])
+    expected, _ = model.predict(normalized[0], deterministic=True)
     np.testing.assert_array_equal(agent.act(obs, info), expected)
     run_episode(env, agent, seed=10_001)
     np.testing.assert_array_equal(frozen.obs_rms.mean, mean_before)  # never updated
@@ -226,7 +228,7 @@ def test_learning_curve_levels_are_on_the_validation_episodes(env_id: str) -> No
     from agents.evaluation import validation_seeds
     from experiments.learning_curves import validation_levels
 
-    short = {"duration": 8 * math.pi}
+    short: dict[str, Any] = {"duration": 8 * math.pi}
     level = validation_levels(env_id, 3, short, algo="zero")
     # zero force stays on the relative equilibrium: return = -w_speed T (initial - target)^2
     env = gym.make(env_id, **short)
@@ -234,7 +236,8 @@ def test_learning_curve_levels_are_on_the_validation_episodes(env_id: str) -> No
     for seed in validation_seeds(3):
         _, info = env.reset(seed=seed)
         gap = info["speed"] - info["target_speed"]
-        expected.append(-env.unwrapped.reward_weights["speed"] * 8 * math.pi * gap**2)
+        weights: Any = getattr(env.unwrapped, "reward_weights")  # noqa: B009
+        expected.append(-weights["speed"] * 8 * math.pi * gap**2)
     assert level["label"] == "zero"
     assert level["return"] == pytest.approx(np.mean(expected), rel=1e-9)
     scripted = validation_levels(env_id, 3, short)

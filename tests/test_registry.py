@@ -25,7 +25,7 @@ from agents.registry import (
     register,
 )
 
-SHORT = {"duration": 8 * math.pi}
+SHORT: dict[str, Any] = {"duration": 8 * math.pi}
 
 
 def test_names_and_kinds() -> None:
@@ -66,7 +66,8 @@ def test_make_agent_builds_each_untrained_agent() -> None:
     assert isinstance(make_agent("zero", env), ZeroAgent)
     random = make_agent("random", env, seed=3)
     assert isinstance(random, RandomAgent)
-    np.testing.assert_array_equal(random.act(None, {}), RandomAgent(env, seed=3).act(None, {}))
+    obs = np.zeros(1)
+    np.testing.assert_array_equal(random.act(obs, {}), RandomAgent(env, seed=3).act(obs, {}))
     scripted = make_agent("scripted", env, epsilon=0.2, rho=None)
     assert scripted.epsilon == 0.2
 

@@ -5,6 +5,8 @@
 * :mod:`.speed_inversion` -- Proposition 7; :mod:`.configuration_inversion` -- Proposition 8;
 * :mod:`.change_speed` -- Proposition 10 (a generator driving a plant);
 * :mod:`.speed_control` -- Proposition 11 and the continuous-time reference simulation;
+* :mod:`.regime` -- the regime of Propositions 10 and 11 (``eps``, a start near the relative
+  equilibrium), :class:`RegimeWarning`;
 * :mod:`.signals`, :mod:`.matrix_exponential`, :mod:`.system_data` -- analytic controls and the
   closed-form exponentials they are built from.
 """
@@ -20,6 +22,7 @@ from .change_speed import (
 from .configuration_inversion import ConfigurationInversion, configuration_inversion
 from .frequencies import DEFAULT_SPAN_TOL, ForcingFrequencies, forcing_frequencies, lambda_of_Z
 from .matrix_exponential import SpectralExponential, exponential_moments
+from .regime import EPS_REGIME, RegimeWarning
 from .signals import AnalyticSignal, TrigSeries
 from .speed_control import OdePlant, SpeedControlResult, Trajectory, speed_control
 from .speed_inversion import SpeedInversion, decompose_eta, speed_inversion
@@ -28,6 +31,7 @@ from .transform import F_Q, F_Q_inverse
 
 __all__ = [
     "DEFAULT_SPAN_TOL",
+    "EPS_REGIME",
     "AnalyticSignal",
     "ChangeSpeedResult",
     "ConfigurationInversion",
@@ -35,6 +39,7 @@ __all__ = [
     "F_Q_inverse",
     "ForcingFrequencies",
     "OdePlant",
+    "RegimeWarning",
     "Segment",
     "SpectralExponential",
     "SpeedControlResult",

@@ -81,6 +81,7 @@ from releq_gym.mechanics.pose import pose_cost
 from .errors import ConfigError
 from .speed_control import releq_attributes
 
+ca: Any
 try:  # CasADi is the optional ``mpc`` extra.
     import casadi as ca
 except ImportError:  # pragma: no cover - exercised only without the extra
@@ -321,8 +322,8 @@ class _Model:
         target = ca.SX.sym("target")
         xi = x[:n]
         h = ca.reshape(x[n:], 3, 3)  # column-major storage of the 3x3 matrix
-        ad_xi = sum(xi[i] * ca.DM(ad_basis[i]) for i in range(n))
-        hat_xi = sum(xi[i] * ca.DM(hat_basis[i]) for i in range(n))
+        ad_xi: Any = sum(xi[i] * ca.DM(ad_basis[i]) for i in range(n))
+        hat_xi: Any = sum(xi[i] * ca.DM(hat_basis[i]) for i in range(n))
         xi_dot = ca.mtimes(Iinv, ca.mtimes(ad_xi.T, ca.mtimes(I, xi))) + ca.mtimes(Bf, a)
         h_dot = ca.mtimes(h, hat_xi)
         f = ca.Function("f", [x, a], [ca.vertcat(xi_dot, ca.reshape(h_dot, 9, 1))])
@@ -357,7 +358,7 @@ class _Model:
         step_cost = self.dt * (self.state_cost(xk, target) + w["w_force"] * ca.sumsqr(a))
         self.env_step = ca.Function("env_step", [x, a, target], [xk, step_cost])
         # one grid interval = spi environment steps under the same action
-        xi_, cost_ = x, 0
+        xi_, cost_ = x, ca.SX(0)
         for _ in range(self.spi):
             xi_, c = self.env_step(xi_, a, target)
             cost_ = cost_ + c
@@ -369,7 +370,7 @@ class _Model:
         U = ca.SX.sym("U", m, N)
         p = ca.SX.sym("p", self.nx + 1)
         x0, tgt = p[: self.nx], p[self.nx]
-        J = 0
+        J: Any = 0
         g = [X[:, 0] - x0]
         for k in range(N):
             x_next, c = self.interval(X[:, k], U[:, k], tgt)
@@ -395,7 +396,7 @@ class _Model:
         }
         if s.get("warm_start_init_point"):
             ipopt.update({"warm_start_init_point": "yes", "mu_init": 1e-4})
-        opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+        opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
         self.solver = ca.nlpsol(
             "releq_mpc", "ipopt", {"x": wvar, "p": p, "f": J, "g": ca.vertcat(*g)}, opts
         )
@@ -658,13 +659,13 @@ class MPCAgent:
         for counters in (self._total, self._episode):
             counters["solve_seconds_max"] = max(counters["solve_seconds_max"], elapsed)
             counters["last_status"] = status
-        w = None if result is None else np.asarray(result["x"], dtype=float).ravel()
-        if status not in _SUCCESS or w is None or not np.all(np.isfinite(w)):
+        w = None if result is None else np.asarray(result["x"], dtype=np.float64).ravel()
+        if result is None or status not in _SUCCESS or w is None or not np.all(np.isfinite(w)):
             self._fail(status)
             return
         self._w = w
-        self._lam_g = np.asarray(result["lam_g"], dtype=float).ravel()
-        self._lam_x = np.asarray(result["lam_x"], dtype=float).ravel()
+        self._lam_g = np.asarray(result["lam_g"], dtype=np.float64).ravel()
+        self._lam_x = np.asarray(result["lam_x"], dtype=np.float64).ravel()
         self.plan = np.clip(model.unpack(w)[1], -1.0, 1.0)
         if seeded and np.abs(self.plan).max() < 1e-3:
             self._seed_floor = abs(float(self._speed_row @ x0[: model.n]) - target)
@@ -676,6 +677,7 @@ class MPCAgent:
         model = self._model
         N, nx, m = model.N, model.nx, model.m
         shift = min(max(0, (self._step - self._plan_start) // self.spi), N)
+        assert self._lam_g is not None and self._lam_x is not None
         lam_g = self._lam_g.reshape(N + 1, nx)  # block 0: X_0 = x0; block k+1: shooting gap k
         lam_g = np.vstack([lam_g[shift:], np.repeat(lam_g[-1:], shift, axis=0)])
         lam_x = self._lam_x.copy()

@@ -422,7 +422,7 @@ class VecEnvAdapter(VecEnv):
                 stacklevel=2,
             )
             return [None for _ in range(self.num_envs)]
-        frames = self.venv.render()
+        frames: Any = self.venv.render()
         if frames is None:
             return [None for _ in range(self.num_envs)]
         return list(frames)

@@ -23,7 +23,7 @@ class TaskAttributes:
     _config: TaskConfig
     _spec: EnvSpec | None = None
 
-    @property  # type: ignore[override]
+    @property
     def spec(self) -> EnvSpec | None:
         """The ``EnvSpec`` from ``gym.make``, with ``max_episode_steps`` = the episode length."""
         return self._spec

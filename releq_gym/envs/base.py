@@ -158,7 +158,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
             self._renderer = self._make_renderer()
         self._renderer.reset(info["g"], info["g_ref"])
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "

@@ -231,6 +231,7 @@ class PlanarBodyEnv(ReleqEnv):
         )
 
     def _make_renderer(self) -> PlanarRenderer:
+        assert self.render_mode is not None  # a renderer is made only when rendering
         return PlanarRenderer(self.render_mode, self.metadata["render_fps"], arm=float(self._arm))
 
 

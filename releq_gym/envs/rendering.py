@@ -30,7 +30,7 @@ def _interactive_backend() -> bool:
     except ImportError:  # matplotlib < 3.9
         from matplotlib import rcsetup
 
-        interactive = {b.lower() for b in rcsetup.interactive_bk}
+        interactive = {b.lower() for b in rcsetup.interactive_bk}  # type: ignore[attr-defined]
     return backend in interactive
 
 

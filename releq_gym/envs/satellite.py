@@ -196,6 +196,7 @@ class SatelliteEnv(ReleqEnv):
         )
 
     def _make_renderer(self) -> SatelliteRenderer:
+        assert self.render_mode is not None  # a renderer is made only when rendering
         return SatelliteRenderer(self.render_mode, self.metadata["render_fps"])
 
 

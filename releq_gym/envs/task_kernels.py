@@ -11,6 +11,7 @@ charge are documented in :mod:`releq_gym.envs.task`.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -48,7 +49,7 @@ from .layout import (
 
 __all__ = ["task_reset", "task_step"]
 
-_JIT = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 # The step kernel may reorder and contract floating-point arithmetic (not nnan/ninf: the NaN and
 # non-finite tests must stay). Single and batched environments run this same machine code.
 _FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}

@@ -11,6 +11,7 @@ costs about three times as much. Supported: SO(3) (code 0) and SE(2) (code 1).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -21,7 +22,7 @@ from .system import MechanicalSystem
 #: The groups whose closed forms the kernels contain, by ``group.kernel_code``.
 SUPPORTED_GROUPS = {SO3.kernel_code: SO3, SE2.kernel_code: SE2}
 _TWELFTH = 1.0 / 12.0
-_JIT = dict(cache=True, fastmath=False, nogil=True)
+_JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True)
 
 
 # Below this squared angle the exponential's coefficients come from their Taylor polynomials in
@@ -207,7 +208,7 @@ def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray
     """``(group.kernel_code, I, I^{-1})`` for :func:`rkmk4_batch` (``I^{-1}`` from the system's
     cache)."""
     code = getattr(system.group, "kernel_code", None)
-    if SUPPORTED_GROUPS.get(code) is not system.group:
+    if not isinstance(code, int) or SUPPORTED_GROUPS.get(code) is not system.group:
         raise ValueError(f"compiled kernels support SO(3) and SE(2), not {system.group.name}")
     return (
         int(code),

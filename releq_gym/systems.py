@@ -3,7 +3,7 @@ satellite (Example 13), and a rigid body in an ideal fluid on SE(3) (the underwa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -124,3 +124,11 @@ def underwater_vehicle(
     xi_re = np.zeros(6)
     xi_re[3] = 1.0
     return MechanicalSystem(SE3, I, F, xi_re, name="underwater_vehicle")
+
+
+#: Every example system by name (factories with default parameters); tests iterate over it.
+SYSTEMS: dict[str, Callable[..., MechanicalSystem]] = {
+    "planar_body": planar_body,
+    "satellite": satellite,
+    "underwater_vehicle": underwater_vehicle,
+}

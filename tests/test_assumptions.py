@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from releq_gym.lie import GROUPS, SE2, SE3, SO3, MatrixLieGroup
 from releq_gym.mechanics import MechanicalSystem
-from releq_gym.systems import planar_body, satellite, underwater_vehicle
+from releq_gym.systems import SYSTEMS, planar_body, satellite, underwater_vehicle
 
 NAMES = ["standing"] + [f"assumption_{i}" for i in range(1, 6)]
 seeds = st.integers(0, 2**32 - 1)
@@ -256,3 +256,13 @@ def test_mechanical_system_takes_any_xi_re_and_m_equal_n_minus_1(group):
         assert np.allclose(system.split(system.xi_re)[0], 0.0, atol=1e-9)
         assert system.speed(2.5 * system.xi_re) == pytest.approx(2.5)
         assert np.allclose(system.A_re @ system.B, system.B @ system.Q, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_every_registered_system_meets_every_assumption_in_any_frame(name):
+    system = SYSTEMS[name]()
+    assert system.assumptions().holds(*NAMES), str(system.assumptions())
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        moved = system.in_body_frame(random_element(system.group, rng, 1.0))
+        assert_same_report(system, moved)

@@ -9,6 +9,8 @@ Examples::
     releq evaluate --agent ppo --model runs/sat0 --env ReleqSatellite-v0 --episodes 5 --json
     releq benchmark --config smoke --out results/smoke  # a packaged config by name, or a path
     releq benchmark --list-configs
+    releq tune --env ReleqSatellite-v0 --trials 12 --out results/tune
+    releq robustness --config smoke --out results/robustness
     releq figures --benchmark results/standard
 
 Subcommands are a registry, :data:`COMMANDS` (name -> module). Each module has ``HELP`` (one
@@ -54,6 +56,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "tune": (
         "experiments.tune",
         "search PPO hyperparameters with Optuna (resumable, shared storage)",
+    ),
+    "robustness": (
+        "experiments.robustness",
+        "evaluate agents under parameter, noise and delay perturbations; write robustness tables",
     ),
     "figures": (
         "experiments.commands.figures",
@@ -181,3 +187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"{prog}: error: {_one_line(error)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130

@@ -1,7 +1,9 @@
 """The packaged data of the upper layer, found by name in any install (editable or not).
 
 * ``hyperparams/<algo>.yml`` -- training hyperparameters keyed by env id (rl-baselines3-zoo format);
-* ``configs/<name>.yaml`` -- benchmark configurations, reachable as ``--config <name>``.
+* ``configs/<name>.yaml`` -- benchmark configurations, reachable as ``--config <name>``;
+* ``results/`` -- the committed results of the repository (in a checkout or an editable install;
+  the figure scripts' default output folder, :func:`packaged_path`).
 
 Files are located with :mod:`importlib.resources`, so they are found from any working directory.
 """

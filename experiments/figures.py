@@ -41,7 +41,6 @@ import releq_gym  # noqa: E402,F401
 from agents.io import atomic_savefig  # noqa: E402
 from agents.speed_control import SpeedControlAgent  # noqa: E402
 from releq_gym.control import speed_control  # noqa: E402
-from releq_gym.envs import episode_steps  # noqa: E402
 from releq_gym.systems import planar_body, satellite  # noqa: E402
 
 N_PRIMITIVES = 50
@@ -73,8 +72,7 @@ def env_run(env_id: str, rho: float, sigma0: float, n: int) -> Run:
         env_id,
         initial_speed=sigma0,
         target_speed=sigma0 + n * EPS**2 * rho,
-        duration=duration,
-        max_episode_steps=episode_steps(duration, 64),
+        duration=duration,  # round(duration / dt) steps
     )
     agent = SpeedControlAgent(env, epsilon=EPS, rho=rho)
     obs, info = env.reset(seed=0)

@@ -95,11 +95,7 @@ def _episode(env_id: str, make, duration: float, initial: float, target: float) 
     """One evaluation-loop episode plus ``effort_to_target`` and ``peak_force_to_target``."""
     from agents.evaluation import run_episode
 
-    # the registered TimeLimit (2048 steps) would cut longer episodes: pass the env's own limit
-    from releq_gym.envs import episode_steps
-
-    steps = episode_steps(duration)
-    env = _ForceRecorder(gym.make(env_id, duration=duration, max_episode_steps=steps))
+    env = _ForceRecorder(gym.make(env_id, duration=duration))  # round(duration / dt) steps
     try:
         agent = make(env)
         metrics = run_episode(

@@ -25,6 +25,7 @@ Units
 * :class:`ActionDelay` -- a whole number of control steps.
 * :class:`ExternalDisturbance` -- force units (the units of ``max_force``; torques for the
   satellite), and force units per square-root time unit for the random walk.
+* :class:`RandomizedParameters` -- relative half-widths (dimensionless) per physical keyword.
 * The control step is the environments' keyword ``steps_per_period`` (``dt = 2 pi /
   steps_per_period``), not a wrapper.
 
@@ -63,8 +64,10 @@ __all__ = [
     "ActionNoise",
     "ExternalDisturbance",
     "ObservationNoise",
+    "RandomizedParameters",
     "observation_layout",
     "observation_noise_stds",
+    "physical_parameters",
 ]
 
 #: The groups of observation components :class:`ObservationNoise` perturbs.
@@ -75,6 +78,7 @@ _TAGS = {
     "ActionNoise": 0xAC7,
     "ActionDelay": 0xDE1,
     "Disturbance": 0xD15,
+    "Parameters": 0x9A2,
 }
 
 
@@ -421,3 +425,148 @@ def observation_noise_stds(size: float, groups: Mapping[str, float]) -> dict[str
             )
         out[group] = nonnegative("size", size) * nonnegative(f"groups[{group!r}]", weight)
     return out
+
+
+#: Keywords of the environments that are task settings, not physical parameters.
+_TASK_KEYWORDS = frozenset(
+    {
+        "render_mode", "steps_per_period", "substeps", "duration", "max_force", "initial_speed",
+        "target_speed", "perturbation", "reward_weights", "xi_limit", "pose_limit",
+        "max_episode_steps", "offset_limit", "parameters",
+    }
+)  # fmt: skip
+
+
+def physical_parameters(env: gym.Env[Any, Any]) -> dict[str, Any]:
+    """The physical keywords of a made environment with their values (those it was made with,
+    else the constructor's defaults): numbers or tuples of numbers, not task settings."""
+    import inspect
+
+    made = dict(env.spec.kwargs) if env.spec is not None else {}
+    signature = inspect.signature(type(env.unwrapped).__init__)
+    out: dict[str, Any] = {}
+    for name, param in signature.parameters.items():
+        if name in _TASK_KEYWORDS or param.kind is not inspect.Parameter.KEYWORD_ONLY:
+            continue
+        value = made.get(name, param.default)
+        if _numeric(value):
+            out[name] = tuple(value) if isinstance(value, (list, tuple)) else value
+    return out
+
+
+class RandomizedParameters(_Perturbation):
+    """Per-episode physical parameters: at each reset the world is re-made with drawn values.
+
+    For each physical keyword ``p`` of the environment's constructor (``mass``, ``inertia``,
+    ``arm`` of the planar body; ``inertia`` of the satellite; ...) with a relative half-width
+    ``w_p`` in ``widths``, every reset draws ``p_true = p_nominal * (1 + w_p u)``, ``u ~ U(-1, 1)``
+    (one ``u`` per component of a tuple), from the wrapper's generator, and re-makes the
+    environment with ``gym.make(id, **kwargs, p=p_true)`` (the keywords it was made with, so the
+    task is unchanged). ``info["parameters"]`` holds the true values of the episode.
+
+    The agents' model stays the nominal one: ``env.unwrapped`` is the environment made with the
+    nominal values (its ``system``, ``dt``, ``max_force``, read by the scripted and MPC agents when
+    they are built), while the episode runs in the re-made one. ``controller_state()`` of
+    ``env.unwrapped`` therefore does not follow the episode: read the state from ``info``.
+
+    All widths 0 (the default): the environment is never re-made and nothing changes. The
+    environment's own draws (initial and target speed) come from the reset seed as usual; a reset
+    without a seed seeds the re-made environment from the wrapper's generator.
+
+    This wrapper re-makes single environments; per-sub-environment parameters inside the batched
+    kernel are a keyword of the environments, not a wrapper.
+
+    Args:
+        env: A single environment made by ``gym.make`` of a registered id.
+        widths: ``{keyword: relative half-width in [0, 1)}``.
+
+    Raises:
+        ValueError: For a keyword that is not a physical parameter of the environment, or a
+            width that is negative, not finite or ``>= 1``.
+        TypeError: If ``env`` was not made by ``gym.make`` (no ``spec``).
+    """
+
+    _tag = _TAGS["Parameters"]
+
+    def __init__(self, env: gym.Env[Any, Any], widths: Mapping[str, float] | None = None) -> None:
+        super().__init__(env)
+        spec = env.spec
+        if spec is None:
+            raise TypeError("env must be made by gym.make (RandomizedParameters re-makes it)")
+        self._spec = spec
+        self._kwargs = dict(spec.kwargs)
+        self._nominal_env = env
+        physical = physical_parameters(env)
+        self.widths: dict[str, float] = {}
+        for name, width in dict(widths or {}).items():
+            if name not in physical:
+                raise ValueError(
+                    f"widths: {name!r} is not a physical parameter of {spec.id}; "
+                    f"known: {', '.join(sorted(physical))}"
+                )
+            w = nonnegative(f"widths[{name!r}]", width)
+            if w >= 1.0:
+                raise ValueError(
+                    f"widths[{name!r}] must be < 1 (a relative half-width), got {width!r}"
+                )
+            self.widths[name] = w
+        self.nominal = {name: physical[name] for name in self.widths}
+        self.parameters: dict[str, Any] = dict(self.nominal)
+
+    @property
+    def unwrapped(self) -> gym.Env[Any, Any]:
+        """The environment with the nominal parameters (the agents' model)."""
+        return self._nominal_env.unwrapped
+
+    def _draw(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name, w in self.widths.items():
+            value = self.nominal[name]
+            if isinstance(value, (int, float)):
+                out[name] = float(value) * (1.0 + w * float(self.rng.uniform(-1.0, 1.0)))
+            else:
+                u = self.rng.uniform(-1.0, 1.0, size=len(value))
+                out[name] = tuple(float(v) * (1.0 + w * float(x)) for v, x in zip(value, u))
+        return out
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        if not any(self.widths.values()):
+            return self.env.reset(seed=seed, options=options)
+        self._reseed(seed)
+        self.parameters = self._draw()
+        world = gym.make(self._spec.id, **{**self._kwargs, **self.parameters})
+        if self.env is not self._nominal_env:
+            self.env.close()
+        self.env = world
+        if seed is None:
+            seed = int(self.rng.integers(0, 2**31 - 1))
+        obs, info = self.env.reset(seed=seed, options=options)
+        info = dict(info)
+        info["parameters"] = dict(self.parameters)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if any(self.widths.values()):
+            info = dict(info)
+            info["parameters"] = dict(self.parameters)
+        return obs, reward, terminated, truncated, info
+
+    def close(self) -> None:
+        if self.env is not self._nominal_env:
+            self.env.close()
+        self._nominal_env.close()
+
+
+def _numeric(value: Any) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, (int, float)):
+        return True
+    return (
+        isinstance(value, (tuple, list))
+        and len(value) > 0
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    )

@@ -42,7 +42,9 @@ def make_cell_env(spec: CellSpec) -> gym.Env[Any, Any]:
         ActionNoise,
         ExternalDisturbance,
         ObservationNoise,
+        RandomizedParameters,
         observation_noise_stds,
+        physical_parameters,
     )
 
     kwargs = dict(spec.env_kwargs)
@@ -79,6 +81,8 @@ def make_cell_env(spec: CellSpec) -> gym.Env[Any, Any]:
         if spec.kind == "disturbance":
             return ExternalDisturbance(env, magnitude=size * max_force)
         return ExternalDisturbance(env, walk_std=size * max_force)
+    if spec.kind == "parameters":
+        return RandomizedParameters(env, {name: size for name in physical_parameters(env)})
     return env
 
 

@@ -63,6 +63,10 @@ KINDS: dict[str, str] = {
         "sqrt(time unit)"
     ),
     "steps_per_period": "control steps per 2 pi time units (the environment's keyword; 64 nominal)",
+    "parameters": (
+        "relative half-width of the per-episode physical parameters (every physical keyword of "
+        "the id, each component drawn in nominal * (1 +- size)); the agents keep the nominal model"
+    ),
 }
 
 #: The defaults of the observation-noise groups (weight per group).

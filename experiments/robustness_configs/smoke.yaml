@@ -16,6 +16,7 @@ perturbations:
   disturbance: {sizes: [0, 0.05]}
   disturbance_walk: {sizes: [0, 0.05]}
   steps_per_period: {sizes: [64, 16]}
+  parameters: {sizes: [0, 0.1]}
 agents:
   - name: scripted
     kwargs: {epsilon: 0.1}

@@ -4,12 +4,13 @@
 # PPO: the five runs of the standard benchmark (experiments/results/standard/runs/ppo/<id>/seed_*),
 # each playing 2 of the 10 episodes; ids without runs have no PPO row.
 #
-# Cells per agent and id: 1 nominal + 5 kinds x 4 sizes + 3 control steps = 24 (MPC 23: at 8 steps
-# per period every one of its solves fails and an episode costs ~140 s, measured, so that cell is
-# excluded). Sized for ~30 min with --jobs 2 on 2 shared cores (measured wall seconds per
-# episode at full length: scripted 0.1, zero 0.05, PPO 0.9, MPC 24 nominal / 31 at 32 steps per
-# period / 40 at 16): MPC 2 x (21 x 2 x 24 + 2 x 31 + 2 x 40) s ~ 36 min of one core, PPO
-# 2 x 24 x 10 x 0.9 s ~ 7 min, scripted and zero ~ 1 min; the measured time is in run.json.
+# Cells per agent and id: 1 nominal + 6 kinds x 4 sizes + 3 control steps = 28. MPC runs 2 sizes
+# per kind (15 cells): at 8 steps per period every one of its solves fails and an episode costs
+# ~140 s (measured); elsewhere one full episode costs 24-40 s of one core.
+# Measured wall seconds per full episode on 2 idle cores: scripted 0.1, zero 0.05, PPO 0.9,
+# MPC 24 nominal / 31 at 32 steps per period / 40 at 16, so: MPC 2 x 15 x 2 x ~26 s ~ 26 min of
+# one core, PPO 2 x 28 x 10 x 0.9 s ~ 8 min, scripted and zero ~ 1 min: ~16 min on 2 idle cores
+# with --jobs 2 (on the shared machine it took longer: the measured time is in run.json).
 #
 #   python -m experiments.robustness --config standard --out experiments/results/robustness --jobs 2
 name: standard
@@ -25,12 +26,20 @@ perturbations:
   disturbance: {sizes: [0, 0.003, 0.01, 0.03, 0.1]}
   disturbance_walk: {sizes: [0, 0.001, 0.003, 0.01, 0.03]}
   steps_per_period: {sizes: [64, 32, 16, 8]}
+  parameters: {sizes: [0, 0.05, 0.1, 0.2, 0.3]}
 agents:
   - name: scripted
     kwargs: {epsilon: 0.1}
   - name: mpc
     episodes: 2
-    exclude: {steps_per_period: [8]}
+    exclude:
+      observation_noise: [0.001, 0.03]
+      action_noise: [0.01, 0.3]
+      action_delay: [1, 4]
+      disturbance: [0.003, 0.1]
+      disturbance_walk: [0.01, 0.03]
+      steps_per_period: [8]
+      parameters: [0.05, 0.2]
   - name: ppo
     runs: experiments/results/standard/runs/ppo
   - name: zero

@@ -15,6 +15,7 @@ import abc
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 Array = np.ndarray
 
@@ -38,37 +39,37 @@ class MatrixLieGroup(abc.ABC):
 
     @classmethod
     @abc.abstractmethod
-    def hat(cls, xi: Array) -> Array:
+    def hat(cls, xi: ArrayLike) -> Array:
         """Coordinates -> Lie algebra matrix. Inverse of :meth:`vee`."""
 
     @classmethod
     @abc.abstractmethod
-    def vee(cls, X: Array) -> Array:
+    def vee(cls, X: ArrayLike) -> Array:
         """Lie algebra matrix -> coordinates. Inverse of :meth:`hat`."""
 
     @classmethod
     @abc.abstractmethod
-    def exp(cls, xi: Array) -> Array:
+    def exp(cls, xi: ArrayLike) -> Array:
         """Exponential map, closed form: ``exp(xi) == scipy.linalg.expm(hat(xi))``."""
 
     @classmethod
     @abc.abstractmethod
-    def log(cls, g: Array) -> Array:
+    def log(cls, g: ArrayLike) -> Array:
         """Logarithm, the inverse of :meth:`exp` on its principal domain: ``exp(log(g)) == g``."""
 
     @classmethod
     @abc.abstractmethod
-    def Ad(cls, g: Array) -> Array:
+    def Ad(cls, g: ArrayLike) -> Array:
         """Adjoint representation: ``Ad(g) @ xi == vee(g hat(xi) g^-1)``."""
 
     @classmethod
     @abc.abstractmethod
-    def ad(cls, xi: Array) -> Array:
+    def ad(cls, xi: ArrayLike) -> Array:
         """Adjoint of the algebra: ``ad(xi) @ eta == [xi, eta]``."""
 
     @classmethod
     @abc.abstractmethod
-    def inverse(cls, g: Array) -> Array:
+    def inverse(cls, g: ArrayLike) -> Array:
         """Group inverse (closed form): ``g @ inverse(g) == identity()``."""
 
     @classmethod
@@ -99,22 +100,22 @@ class MatrixLieGroup(abc.ABC):
         return np.eye(cls.matrix_dim)
 
     @classmethod
-    def mul_exp(cls, g: Array, xi: Array) -> Array:
+    def mul_exp(cls, g: ArrayLike, xi: ArrayLike) -> Array:
         """``g @ exp(xi)``; groups may override it with an exact composition rule."""
         return np.asarray(g, dtype=float) @ cls.exp(xi)
 
     @classmethod
-    def ad_star(cls, xi: Array) -> Array:
+    def ad_star(cls, xi: ArrayLike) -> Array:
         """Coadjoint operator ``ad*_xi`` as a matrix in the dual basis: ``ad(xi).T``."""
         return cls.ad(xi).T
 
     @classmethod
-    def bracket(cls, xi: Array, eta: Array) -> Array:
+    def bracket(cls, xi: ArrayLike, eta: ArrayLike) -> Array:
         """Lie bracket ``[xi, eta] == ad(xi) @ eta``."""
         return cls.ad(xi) @ np.asarray(eta, dtype=float)
 
     @classmethod
-    def dexpinv(cls, u: Array, v: Array) -> Array:
+    def dexpinv(cls, u: ArrayLike, v: ArrayLike) -> Array:
         """Inverse of the trivialised tangent of exp, truncated after third order.
 
         ``dexp_u^{-1} v = v - 1/2 [u, v] + 1/12 [u, [u, v]] + O(|u|^4 |v|)``; enough for a
@@ -136,7 +137,7 @@ class MatrixLieGroup(abc.ABC):
         return C
 
     @classmethod
-    def distance_from_group(cls, g: Array) -> float:
+    def distance_from_group(cls, g: ArrayLike) -> float:
         """How far a matrix is from the group (0 for an exact element); see subclasses."""
         raise NotImplementedError
 
@@ -171,7 +172,7 @@ class MatrixLieGroup(abc.ABC):
         return array
 
     @classmethod
-    def project(cls, g: Array) -> Array:
+    def project(cls, g: ArrayLike) -> Array:
         """The nearest group element: the rotation block replaced by its polar factor.
 
         For a matrix group of rigid motions (``SO(n)`` or ``SE(n)`` in homogeneous form) the

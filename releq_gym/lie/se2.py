@@ -10,6 +10,7 @@ and ``(v1, v2)`` the body-fixed linear velocity. With this order (Example 12),
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._base import Array, MatrixLieGroup
 
@@ -38,24 +39,24 @@ class SE2(MatrixLieGroup):
     kernel_code = 1
 
     @classmethod
-    def hat(cls, xi: Array) -> Array:
+    def hat(cls, xi: ArrayLike) -> Array:
         w, v1, v2 = cls.coordinates(xi)
         return np.array([[0.0, -w, v1], [w, 0.0, v2], [0.0, 0.0, 0.0]])
 
     @classmethod
-    def vee(cls, X: Array) -> Array:
+    def vee(cls, X: ArrayLike) -> Array:
         X = cls.matrix(X, "X")
         return np.array([X[1, 0], X[0, 2], X[1, 2]])
 
     @classmethod
-    def exp(cls, xi: Array) -> Array:
+    def exp(cls, xi: ArrayLike) -> Array:
         w, v1, v2 = cls.coordinates(xi)
         s, c = _exp_coefficients(w)
         cw, sw = np.cos(w), np.sin(w)
         return np.array([[cw, -sw, s * v1 - c * v2], [sw, cw, c * v1 + s * v2], [0.0, 0.0, 1.0]])
 
     @classmethod
-    def log(cls, g: Array) -> Array:
+    def log(cls, g: ArrayLike) -> Array:
         """``(omega, v1, v2)`` with ``omega`` in ``(-pi, pi]``."""
         g = cls.matrix(g)
         w = np.arctan2(g[1, 0], g[0, 0])
@@ -68,19 +69,19 @@ class SE2(MatrixLieGroup):
         return np.array([w, a * x + half * y, -half * x + a * y])
 
     @classmethod
-    def Ad(cls, g: Array) -> Array:
+    def Ad(cls, g: ArrayLike) -> Array:
         g = cls.matrix(g)
         return np.array(
             [[1.0, 0.0, 0.0], [g[1, 2], g[0, 0], g[0, 1]], [-g[0, 2], g[1, 0], g[1, 1]]]
         )
 
     @classmethod
-    def ad(cls, xi: Array) -> Array:
+    def ad(cls, xi: ArrayLike) -> Array:
         w, v1, v2 = cls.coordinates(xi)
         return np.array([[0.0, 0.0, 0.0], [v2, 0.0, -w], [-v1, w, 0.0]])
 
     @classmethod
-    def inverse(cls, g: Array) -> Array:
+    def inverse(cls, g: ArrayLike) -> Array:
         g = cls.matrix(g)
         R = g[:2, :2]
         out = np.eye(3)
@@ -89,7 +90,7 @@ class SE2(MatrixLieGroup):
         return out
 
     @classmethod
-    def mul_exp(cls, g: Array, xi: Array) -> Array:
+    def mul_exp(cls, g: ArrayLike, xi: ArrayLike) -> Array:
         """``g @ exp(xi)`` with the rotation composed by angle addition, ``R(a) R(b) = R(a + b)``.
 
         At constant ``omega`` (the planar body's zero-force motion) repeated matrix products would
@@ -105,7 +106,7 @@ class SE2(MatrixLieGroup):
         return out
 
     @classmethod
-    def distance_from_group(cls, g: Array) -> float:
+    def distance_from_group(cls, g: ArrayLike) -> float:
         """``max |R^T R - I|`` of the rotation block plus the deviation of the last row."""
         g = cls.matrix(g)
         R = g[:2, :2]

@@ -13,6 +13,7 @@ inertia written ``I = diag(J1, J2, J3, m1, m2, m3)`` (rotational block first). W
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._base import Array, MatrixLieGroup
 from .so3 import SO3
@@ -68,7 +69,7 @@ class SE3(MatrixLieGroup):
     kernel_code = 2
 
     @classmethod
-    def hat(cls, xi: Array) -> Array:
+    def hat(cls, xi: ArrayLike) -> Array:
         xi = cls.coordinates(xi)
         X = np.zeros((4, 4))
         X[:3, :3] = _skew(xi[:3])
@@ -76,12 +77,12 @@ class SE3(MatrixLieGroup):
         return X
 
     @classmethod
-    def vee(cls, X: Array) -> Array:
+    def vee(cls, X: ArrayLike) -> Array:
         X = cls.matrix(X, "X")
         return np.array([X[2, 1], X[0, 2], X[1, 0], X[0, 3], X[1, 3], X[2, 3]])
 
     @classmethod
-    def exp(cls, xi: Array) -> Array:
+    def exp(cls, xi: ArrayLike) -> Array:
         xi = cls.coordinates(xi)
         w, v = xi[:3], xi[3:]
         g = np.eye(4)
@@ -90,14 +91,14 @@ class SE3(MatrixLieGroup):
         return g
 
     @classmethod
-    def log(cls, g: Array) -> Array:
+    def log(cls, g: ArrayLike) -> Array:
         """``(omega, v)`` with ``|omega| <= pi``; accurate near the identity and near ``pi``."""
         g = cls.matrix(g)
         w = SO3.log(g[:3, :3])
         return np.concatenate([w, _V_inv(w) @ g[:3, 3]])
 
     @classmethod
-    def Ad(cls, g: Array) -> Array:
+    def Ad(cls, g: ArrayLike) -> Array:
         g = cls.matrix(g)
         R = g[:3, :3]
         out = np.zeros((6, 6))
@@ -107,7 +108,7 @@ class SE3(MatrixLieGroup):
         return out
 
     @classmethod
-    def ad(cls, xi: Array) -> Array:
+    def ad(cls, xi: ArrayLike) -> Array:
         xi = cls.coordinates(xi)
         W = _skew(xi[:3])
         out = np.zeros((6, 6))
@@ -117,7 +118,7 @@ class SE3(MatrixLieGroup):
         return out
 
     @classmethod
-    def inverse(cls, g: Array) -> Array:
+    def inverse(cls, g: ArrayLike) -> Array:
         g = cls.matrix(g)
         R = g[:3, :3]
         out = np.eye(4)
@@ -126,7 +127,7 @@ class SE3(MatrixLieGroup):
         return out
 
     @classmethod
-    def distance_from_group(cls, g: Array) -> float:
+    def distance_from_group(cls, g: ArrayLike) -> float:
         """``max |R^T R - I|`` of the rotation block, ``|det R - 1|`` and the last row's deviation."""
         g = cls.matrix(g)
         R = g[:3, :3]

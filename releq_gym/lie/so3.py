@@ -7,6 +7,7 @@ Coordinates of the Lie algebra so(3) are the angular velocity ``w = (w1, w2, w3)
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._base import Array, MatrixLieGroup
 
@@ -32,16 +33,16 @@ class SO3(MatrixLieGroup):
     kernel_code = 0
 
     @classmethod
-    def hat(cls, xi: Array) -> Array:
+    def hat(cls, xi: ArrayLike) -> Array:
         return _skew(cls.coordinates(xi))
 
     @classmethod
-    def vee(cls, X: Array) -> Array:
+    def vee(cls, X: ArrayLike) -> Array:
         X = cls.matrix(X, "X")
         return np.array([X[2, 1], X[0, 2], X[1, 0]])
 
     @classmethod
-    def exp(cls, xi: Array) -> Array:
+    def exp(cls, xi: ArrayLike) -> Array:
         w = cls.coordinates(xi)
         t2 = float(w @ w)
         t = np.sqrt(t2)
@@ -55,7 +56,7 @@ class SO3(MatrixLieGroup):
         return np.eye(3) + a * W + b * (W @ W)
 
     @classmethod
-    def log(cls, g: Array) -> Array:
+    def log(cls, g: ArrayLike) -> Array:
         """Rotation vector ``w`` with ``|w| <= pi``; accurate near the identity and near ``pi``."""
         R = cls.matrix(g)
         cos_t = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
@@ -77,19 +78,19 @@ class SO3(MatrixLieGroup):
         return axis * t
 
     @classmethod
-    def Ad(cls, g: Array) -> Array:
+    def Ad(cls, g: ArrayLike) -> Array:
         return cls.matrix(g).copy()
 
     @classmethod
-    def ad(cls, xi: Array) -> Array:
+    def ad(cls, xi: ArrayLike) -> Array:
         return _skew(cls.coordinates(xi))
 
     @classmethod
-    def inverse(cls, g: Array) -> Array:
+    def inverse(cls, g: ArrayLike) -> Array:
         return cls.matrix(g).T.copy()
 
     @classmethod
-    def distance_from_group(cls, g: Array) -> float:
+    def distance_from_group(cls, g: ArrayLike) -> float:
         """``max |R^T R - I|`` plus ``|det R - 1|``."""
         R = cls.matrix(g)
         return float(np.abs(R.T @ R - np.eye(3)).max() + abs(np.linalg.det(R) - 1.0))

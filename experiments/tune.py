@@ -2,7 +2,7 @@
 
 As the zoo's ``--optimize``: a TPE sampler over the zoo's PPO search space (narrowed where the
 task demands, see :func:`sample_ppo_params`), a median pruner on intermediate validation returns,
-each trial a short training run of :func:`agents.sb3_agents.train` scored by the mean **raw**
+each trial a short training run of :func:`agents.training.train` scored by the mean **raw**
 return of its last validation (validation seeds ``5000 + k``, never the test seeds). The study is
 stored (by default in SQLite in ``--out``) so that it can be resumed and inspected, and every trial
 is written to a CSV.
@@ -73,7 +73,7 @@ def sample_ppo_params(trial: Any, n_envs: int = 8) -> dict[str, Any]:
         n_envs: Training environments.
 
     Returns:
-        A hyperparameter entry for :func:`agents.sb3_agents.train`.
+        A hyperparameter entry for :func:`agents.training.train`.
     """
     n_steps = trial.suggest_categorical("n_steps", [256, 512, 1024, 2048])
     batch_size = trial.suggest_categorical("batch_size", [64, 128, 256, 512])
@@ -133,7 +133,7 @@ def objective(
     """Train one trial and return its last mean validation return (pruned on the way)."""
     import optuna
 
-    from agents.sb3_agents import train
+    from agents.training import train
 
     hyperparams = sample_ppo_params(trial, n_envs=n_envs)
     trial.set_user_attr("hyperparams", hyperparams)

@@ -44,7 +44,7 @@ def execute_run(spec: RunSpec, out: str | os.PathLike[str], threads: int = 1) ->
     train_info: dict[str, Any] = {}
     agent_kwargs = dict(spec.agent.kwargs)
     if spec.agent.trained:
-        from agents.sb3_agents import train
+        from agents.training import train
 
         assert spec.seed is not None
         hyperparams = hyperparams_entry(spec.agent, spec.env_id)

@@ -27,12 +27,7 @@ def default_ids() -> tuple[str, ...]:
     """The releq ids measured by default: every registered id (``releq_gym.env_ids()``)."""
     import releq_gym
 
-    env_ids = getattr(releq_gym, "env_ids", None)
-    if env_ids is not None:
-        return tuple(env_ids())
-    import gymnasium as gym
-
-    return tuple(sorted(k for k in gym.registry if k.startswith("Releq")))
+    return tuple(releq_gym.env_ids())
 
 
 @dataclass(frozen=True)

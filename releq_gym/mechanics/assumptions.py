@@ -39,15 +39,38 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from ..lie import MatrixLieGroup
-    from .system import MechanicalSystem
+from ..lie import MatrixLieGroup
 
 Array = np.ndarray
+
+
+class CheckedSystem(Protocol):
+    """What :func:`check_assumptions` reads of a system (a
+    :class:`~releq_gym.mechanics.MechanicalSystem`)."""
+
+    @property
+    def group(self) -> type[MatrixLieGroup]: ...
+    @property
+    def B(self) -> Array: ...
+    @property
+    def n(self) -> int: ...
+    @property
+    def m(self) -> int: ...
+    @property
+    def tol(self) -> float: ...
+    @property
+    def xi_re(self) -> Array: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def scale(self) -> SystemScale: ...
+
+    def symmetric_product(self, xi: Array, eta: Array) -> Array: ...
+
 
 DESCRIPTIONS = {
     "standing": "xi_re is not in span{b_1..b_m}",
@@ -262,7 +285,7 @@ def _rank_condition(
     return s > tol, 1.0 - s, size
 
 
-def check_assumptions(system: MechanicalSystem) -> AssumptionReport:
+def check_assumptions(system: CheckedSystem) -> AssumptionReport:
     """Evaluate the standing assumption and Assumptions 1-5 of ``system`` (see the module docstring)."""
     B, n, m, tol = system.B, system.n, system.m, system.tol
     scale = system.scale

@@ -259,3 +259,68 @@ def test_observation_layout_matches_the_observation() -> None:
         assert obs[layout["target"]][0] == np.float32(info["target_speed"])
         np.testing.assert_allclose(obs[layout["xi"]], info["xi"], atol=1e-6)
         np.testing.assert_allclose(obs[layout["phase"]], [1.0, 0.0])
+
+
+# ------------------------------------------------------------------------- physical parameters
+@pytest.mark.parametrize("env_id", IDS)
+def test_zero_widths_are_the_bare_environment(env_id: str) -> None:
+    from releq_gym.wrappers import RandomizedParameters, physical_parameters
+
+    bare = _make(env_id)
+    widths = {name: 0.0 for name in physical_parameters(bare)}
+    actions = _actions(bare)
+    reference = _rollout(bare, actions)
+    wrapped = _rollout(RandomizedParameters(_make(env_id), widths), actions)
+    for (o1, r1, t1, u1, i1), (o2, r2, t2, u2, i2) in zip(wrapped, reference, strict=True):
+        assert np.array_equal(o1, o2) and r1 == r2 and t1 == t2 and u1 == u2
+        assert set(i1) == set(i2)
+        _same_info(i1, i2)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_randomized_parameters_change_the_world_not_the_model(env_id: str) -> None:
+    from releq_gym.wrappers import RandomizedParameters, physical_parameters
+
+    bare = _make(env_id)
+    nominal = physical_parameters(bare)
+    env = RandomizedParameters(_make(env_id), {name: 0.2 for name in nominal})
+    actions = _actions(bare)
+    wrapped = _rollout(env, actions)
+    reference = _rollout(bare, actions)
+    drawn = wrapped[0][4]["parameters"]
+    assert set(drawn) == set(nominal)
+    for name, value in drawn.items():
+        low = np.asarray(nominal[name], dtype=float) * 0.8
+        high = np.asarray(nominal[name], dtype=float) * 1.2
+        v = np.asarray(value, dtype=float)
+        assert np.all((low <= v) & (v <= high)) and not np.array_equal(v, np.asarray(nominal[name]))
+    for step in wrapped[1:]:
+        assert step[4]["parameters"] == drawn
+    # same initial state (the env's own draws), other dynamics
+    assert wrapped[0][4]["target_speed"] == reference[0][4]["target_speed"]
+    assert np.array_equal(wrapped[0][0], reference[0][0])
+    assert not np.array_equal(wrapped[-1][0], reference[-1][0])
+    # the agents' model is the nominal system
+    assert physical_parameters(env.unwrapped) == nominal
+    G = bare.unwrapped.system.inertia  # type: ignore[attr-defined]
+    assert np.array_equal(env.unwrapped.system.inertia, G)  # type: ignore[attr-defined]
+    # reproducible per seed, different across seeds
+    assert _rollout(env, actions)[0][4]["parameters"] == drawn
+    assert _rollout(env, actions, seed=SEED + 1)[0][4]["parameters"] != drawn
+
+
+def test_randomized_parameters_are_the_world_made_with_them() -> None:
+    from releq_gym.wrappers import RandomizedParameters
+
+    env_id = IDS[1]
+    env = RandomizedParameters(_make(env_id), {"inertia": 0.1})
+    actions = _actions(env)
+    wrapped = _rollout(env, actions)
+    inertia = wrapped[0][4]["parameters"]["inertia"]
+    reference = _rollout(
+        gym.make(env_id, duration=STEPS * 2 * math.pi / 64, max_episode_steps=STEPS,
+                 inertia=inertia),
+        actions,
+    )  # fmt: skip
+    for (o1, r1, *_), (o2, r2, *_) in zip(wrapped, reference, strict=True):
+        assert np.array_equal(o1, o2) and r1 == r2

@@ -169,3 +169,23 @@ def test_command_line_errors_exit_2_with_one_line(capsys: pytest.CaptureFixture[
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no_such_battery" in err
+
+
+@pytest.mark.parametrize(
+    "widths, match",
+    [
+        ({"inertia": -0.1}, r"^widths\['inertia'\] must be non-negative"),
+        ({"inertia": math.nan}, r"^widths\['inertia'\] must be finite"),
+        ({"inertia": 1.0}, r"^widths\['inertia'\] must be < 1"),
+        (
+            {"max_force": 0.1},
+            "widths: 'max_force' is not a physical parameter of ReleqSatellite-v0",
+        ),
+        ({"mass": 0.1}, "widths: 'mass' is not a physical parameter"),
+    ],
+)
+def test_bad_parameter_widths(env: gym.Env[Any, Any], widths: dict[str, Any], match: str) -> None:
+    from releq_gym.wrappers import RandomizedParameters
+
+    with pytest.raises(ValueError, match=match):
+        RandomizedParameters(env, widths)

@@ -195,9 +195,13 @@ def _zoo_files(model: Path, stats: Path) -> ModelFiles:
 def _releq_files(model: Path, config_file: Path) -> ModelFiles:
     config = _read_our_config(config_file)
     normalize = config.get("normalize")
+    normalizer = _our_normalizer(model)
+    zoo_named = model.with_suffix("") / "vecnormalize.pkl"  # <run>/<env>.zip of our zoo files
+    if not normalizer.is_file() and zoo_named.is_file():
+        normalizer = zoo_named
     return ModelFiles(
         model=model,
-        normalizer=_our_normalizer(model),
+        normalizer=normalizer,
         config_file=config_file,
         algo=config.get("algo"),
         env_id=config.get("env_id"),

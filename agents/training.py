@@ -212,6 +212,8 @@ def train(
     total = int(timesteps if timesteps is not None else hp.n_timesteps)
     if total < 1:
         raise ConfigError(f"timesteps must be positive, got {total}")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ConfigError(f"seed must be an integer, got {seed!r}")
     check_training_seed(seed, hp.n_envs)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():

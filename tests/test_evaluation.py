@@ -18,11 +18,11 @@ from agents.evaluation import (
     check_training_seed,
     evaluate,
     evaluation_seeds,
-    make_agent,
     run_episode,
     summarize,
     validation_seeds,
 )
+from agents.registry import make_agent
 
 SHORT: dict[str, Any] = {"duration": 8 * math.pi}  # 256 steps
 

@@ -110,6 +110,12 @@ def test_train_seed_outside_the_training_range(tmp_path: Path) -> None:
         _train(tmp_path / "x", seed=4999)
 
 
+@pytest.mark.parametrize("seed", ["3", 1.0, None])
+def test_train_seed_of_the_wrong_type(tmp_path: Path, seed: Any) -> None:
+    with pytest.raises(ConfigError, match="seed must be an integer"):
+        _train(tmp_path / "x", seed=seed)
+
+
 def test_train_unknown_algorithm(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="unknown algorithm 'dqn'"):
         _train(tmp_path / "x", algo="dqn")
@@ -222,6 +228,34 @@ def test_two_trainings_started_together(tmp_path: Path) -> None:
     codes = sorted(p.returncode for p in procs)
     assert codes == [0, 3], outputs
     assert any("LOCKED" in o and "train.lock" in o for o in outputs)
+    assert run_is_complete(out) and not (out / "train.lock").exists()
+
+
+@pytest.mark.slow
+def test_killed_training_resumes_from_its_last_checkpoint(tmp_path: Path) -> None:
+    import signal
+
+    out = tmp_path / "run"
+    code = (
+        "import math, sys; sys.path.insert(0, {root!r}); "
+        "from agents.training import train; "
+        "train('ppo', {env!r}, {out!r}, timesteps=100000, hyperparams={hp!r}, "
+        "env_kwargs={{'duration': 8 * math.pi}}, eval_freq=0, checkpoint_freq=128)"
+    ).format(root=str(ROOT), hp=HP, env=ENV, out=str(out))
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
+    checkpoint = out / "checkpoints" / "checkpoint.json"
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if checkpoint.is_file() and json.loads(checkpoint.read_text())["timesteps"] >= 256:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert (out / "train.lock").is_file()  # left behind by the killed process
+    reached = json.loads(checkpoint.read_text())["timesteps"]
+    with pytest.warns(RunRecoveryWarning, match=f"stale lock .*process {proc.pid}"):
+        result = _train(out, resume=True, timesteps=reached + 128)
+    assert result.resumed_from is not None and result.resumed_from >= 256
     assert run_is_complete(out) and not (out / "train.lock").exists()
 
 

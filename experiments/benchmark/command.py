@@ -88,17 +88,15 @@ def resolve(config: str | None) -> Path:
 
 
 def list_configs() -> list[tuple[str, Path, str]]:
-    """``(name, path, first comment line)`` of every packaged config."""
+    """``(name, path, description)`` of every packaged config (its ``description`` key)."""
+    from agents.io import read_yaml
     from experiments.data import config_names, resolve_config
 
     listing = []
     for name in config_names():
         path = resolve_config(name)
-        summary = ""
-        for line in path.read_text(encoding="utf-8").splitlines():
-            if line.startswith("#"):
-                summary = line.lstrip("# ").strip()
-                break
+        data = read_yaml(path, "config file")
+        summary = str(data.get("description", "")) if isinstance(data, dict) else ""
         listing.append((name, path, summary))
     return listing
 
@@ -118,14 +116,15 @@ def run_from_args(args: argparse.Namespace) -> int:
     """
     from agents.progress import progress_bar
 
+    from .backends import check_backend
     from .config import load_config, plan_runs
     from .runner import run_benchmark
     from .store import read_failures
     from .tables import write_tables
 
     if getattr(args, "list_configs", False):
-        for name, path, summary in list_configs():
-            print(f"{name:<12} {summary}  ({path})")
+        for name, _path, summary in list_configs():
+            print(f"{name:<10} {summary}")
         return 0
     config_file = resolve(args.config)
     if not args.out:
@@ -137,6 +136,7 @@ def run_from_args(args: argparse.Namespace) -> int:
     backend = getattr(args, "backend", "local")
     address = getattr(args, "address", None)
     config = load_config(config_file)
+    check_backend(backend, address)
     out = Path(args.out)
     if args.tables_only:
         rows = write_tables(config, out)

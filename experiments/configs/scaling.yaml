@@ -3,6 +3,7 @@
 # The standard agents on the default task (2048-step episodes), 5 test episodes, and PPO with
 # 2 seeds x 16k timesteps: 10 cells of unequal length, about 50 s of CPU time on one core.
 name: scaling
+description: "reduced standard for measuring the backends' speed-up (2 PPO seeds x 16k steps)"
 envs: [ReleqPlanarBody-v0, ReleqSatellite-v0]
 env_kwargs: {}
 evaluation: {episodes: 5, seed: 0}

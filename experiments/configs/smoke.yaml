@@ -1,6 +1,7 @@
 # Smoke benchmark: seconds, used by the tests (tests/test_cli.py). Short episodes (duration 8 pi =
 # 2 primitives, 256 steps), tiny PPO runs; the numbers mean nothing, the pipeline is what is tested.
 name: smoke
+description: "seconds: every agent on short episodes, tiny PPO runs (tests the pipeline)"
 envs: [ReleqPlanarBody-v0, ReleqSatellite-v0]
 env_kwargs: {duration: 25.132741228718345}
 evaluation: {episodes: 2, seed: 0}

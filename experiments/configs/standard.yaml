@@ -14,6 +14,7 @@
 #
 #   releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard --jobs 2
 name: standard
+description: "the published benchmark: 5 PPO seeds x 500k steps, 20 test episodes, ~29 min on 2 cores"
 envs: [ReleqPlanarBody-v0, ReleqSatellite-v0]
 env_kwargs: {}
 evaluation: {episodes: 20, seed: 0}

@@ -237,11 +237,11 @@ def test_killed_training_resumes_from_its_last_checkpoint(tmp_path: Path) -> Non
 
     out = tmp_path / "run"
     code = (
-        "import math, sys; sys.path.insert(0, {root!r}); "
+        f"import math, sys; sys.path.insert(0, {str(ROOT)!r}); "
         "from agents.training import train; "
-        "train('ppo', {env!r}, {out!r}, timesteps=100000, hyperparams={hp!r}, "
-        "env_kwargs={{'duration': 8 * math.pi}}, eval_freq=0, checkpoint_freq=128)"
-    ).format(root=str(ROOT), hp=HP, env=ENV, out=str(out))
+        f"train('ppo', {ENV!r}, {str(out)!r}, timesteps=100000, hyperparams={HP!r}, "
+        "env_kwargs={'duration': 8 * math.pi}, eval_freq=0, checkpoint_freq=128)"
+    )
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
     checkpoint = out / "checkpoints" / "checkpoint.json"
     deadline = time.time() + 300

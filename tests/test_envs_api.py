@@ -410,3 +410,39 @@ def test_kernel_pose_error_equals_the_numpy_reference(env_id):
     assert checked > 200
     with pytest.raises(NotImplementedError, match="xi_re"):
         pose_error(G, [1.0, 0.0, 0.0], np.eye(3))
+
+
+def test_info_builders_follow_the_table():
+    """row_info (the single env's hot path, a dict literal), batched_info and row_infos hold
+    exactly the keys, columns and shapes of layout.INFO_FIELDS."""
+    from releq_gym.envs.info import batched_info, row_info, row_infos
+    from releq_gym.envs.layout import INFO_FIELDS, INFO_KEYS, STATE_WIDTH
+
+    state = np.random.default_rng(0).normal(size=(6, STATE_WIDTH))
+    state[:, 36] = [0.0, 1.0, 0.0, 1.0, 0.0, 0.0]  # diverged flags
+    dt = 0.25
+    batched = batched_info(state, dt)
+    every = row_infos(state, dt)
+    few = row_infos(state, dt, [4, 1])
+    some = row_infos(state, dt, [0, 2, 5], keys=("speed", "g"))
+    for i in range(6):
+        info, values = row_info(state[i], dt)
+        assert values == state[i].tolist()
+        assert tuple(info) == INFO_KEYS == tuple(every[i])
+        for key, col, shape, kind in INFO_FIELDS:
+            size = math.prod(shape)
+            if kind == "array":
+                expected = state[i, col : col + size].reshape(shape)
+            elif kind == "bool":
+                expected = state[i, col] != 0.0
+            elif kind == "time":
+                expected = state[i, col] * dt
+            else:
+                expected = state[i, col]
+            for got in (info[key], every[i][key], batched[key][i]):
+                np.testing.assert_array_equal(got, expected)
+                assert np.shape(got) == shape
+            assert type(info[key]) is type(every[i][key])
+    for got, i in zip(few, [4, 1], strict=True):
+        assert tuple(got) == INFO_KEYS and got["speed"] == state[i, 24]
+    assert [set(x) for x in some] == [{"speed", "g"}] * 3

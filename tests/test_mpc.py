@@ -11,10 +11,11 @@ import pytest
 ca = pytest.importorskip("casadi")
 
 import releq_gym  # noqa: E402,F401 - registers the ids
-from agents.evaluation import make_agent, run_episode  # noqa: E402
+from agents.evaluation import run_episode  # noqa: E402
 from agents.mpc import MPCAgent, load_config  # noqa: E402
+from agents.registry import make_agent  # noqa: E402
 
-ENV_IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+ENV_IDS = list(releq_gym.env_ids())
 SHORT = 4.0 * math.pi  # one primitive of the scripted agent; 128 steps
 
 

@@ -16,56 +16,84 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from operator import itemgetter
 from typing import Any
 
 import numpy as np
 
-from .layout import INFO_FIELDS, INFO_KEYS
+from .layout import (
+    COL_COST_FORCE,
+    COL_COST_POSE,
+    COL_COST_SPEED,
+    COL_COST_TRANSVERSE,
+    COL_DIVERGED,
+    COL_FORCE,
+    COL_G,
+    COL_G_REF,
+    COL_PENALTY,
+    COL_POSE,
+    COL_SPEED,
+    COL_STEP,
+    COL_TARGET,
+    COL_TRANSVERSE,
+    COL_XI,
+    INFO_FIELDS,
+    INFO_KEYS,
+)
 
 __all__ = ["INFO_KEYS", "batched_info", "row_info", "row_infos"]
 
-# the table split by kind once, so that building an info costs a few C-level calls
-_SCALARS = tuple((key, col) for key, col, _, kind in INFO_FIELDS if kind == "float")
-_SCALAR_KEYS = tuple(key for key, _ in _SCALARS)
-_scalar_values = itemgetter(*(col for _, col in _SCALARS))
-_ARRAYS = tuple(
-    (key, slice(col, col + math.prod(shape)), shape)
+# the table with the array slices precomputed, in the table's order
+_FIELDS = tuple(
+    (key, slice(col, col + math.prod(shape)) if kind == "array" else col, shape, kind)
     for key, col, shape, kind in INFO_FIELDS
-    if kind == "array"
 )
-_BOOLS = tuple((key, col) for key, col, _, kind in INFO_FIELDS if kind == "bool")
-_TIMES = tuple((key, col) for key, col, _, kind in INFO_FIELDS if kind == "time")
+
+
+def _column(s: np.ndarray, dt: float, field: tuple[str, Any, tuple[int, ...], str]) -> np.ndarray:
+    """The values of one ``info`` field for every row of ``s`` (leading batch axis)."""
+    _, where, shape, kind = field
+    if kind == "array":
+        return s[:, where].reshape(s.shape[0], *shape)
+    if kind == "bool":
+        return s[:, where] != 0.0
+    if kind == "time":
+        return s[:, where] * dt
+    return s[:, where]
 
 
 def row_info(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
-    """The single environment's ``info`` of a state row, and the row as a list of floats."""
+    """The single environment's ``info`` of a state row, and the row as a list of floats.
+
+    The hot path of every single-environment step spells :data:`~.layout.INFO_FIELDS` out as one
+    dict literal (about 1.5 us per step faster than a loop over the table);
+    ``tests/test_envs_api.py::test_info_builders_follow_the_table`` checks the two agree.
+    """
     r = row.copy()
     v = r.tolist()
-    info: dict[str, Any] = dict(zip(_SCALAR_KEYS, _scalar_values(v), strict=True))
-    for key, part, shape in _ARRAYS:
-        info[key] = r[part].reshape(shape)
-    for key, col in _BOOLS:
-        info[key] = v[col] != 0.0
-    for key, col in _TIMES:
-        info[key] = v[col] * dt
+    info = {
+        "g": r[COL_G : COL_G + 9].reshape(3, 3),
+        "xi": r[COL_XI : COL_XI + 3],
+        "g_ref": r[COL_G_REF : COL_G_REF + 9].reshape(3, 3),
+        "t": v[COL_STEP] * dt,
+        "speed": v[COL_SPEED],
+        "target_speed": v[COL_TARGET],
+        "force": r[COL_FORCE : COL_FORCE + 2],
+        "transverse_velocity": v[COL_TRANSVERSE],
+        "pose_error": r[COL_POSE : COL_POSE + 2],
+        "cost_speed": v[COL_COST_SPEED],
+        "cost_transverse": v[COL_COST_TRANSVERSE],
+        "cost_pose": v[COL_COST_POSE],
+        "cost_force": v[COL_COST_FORCE],
+        "diverged": v[COL_DIVERGED] != 0.0,
+        "termination_penalty": v[COL_PENALTY],
+    }
     return info, v
 
 
 def batched_info(state: np.ndarray, dt: float) -> dict[str, np.ndarray]:
     """The vector environment's ``info``: the same keys, arrays with a leading batch axis."""
-    n = state.shape[0]
     s = state.copy()
-    info: dict[str, np.ndarray] = {}
-    for key, col in _SCALARS:
-        info[key] = s[:, col]
-    for key, part, shape in _ARRAYS:
-        info[key] = s[:, part].reshape(n, *shape)
-    for key, col in _BOOLS:
-        info[key] = s[:, col] != 0.0
-    for key, col in _TIMES:
-        info[key] = s[:, col] * dt
-    return info
+    return {field[0]: _column(s, dt, field) for field in _FIELDS}
 
 
 def row_infos(
@@ -79,37 +107,23 @@ def row_infos(
     The same values as :func:`row_info` row by row, built column-wise (a few array operations for
     the whole batch, then one dict per row).
     """
-    if keys is None and (
-        rows is None and state.shape[0] <= 4 or rows is not None and len(rows) <= 4
-    ):
-        # a few rows: row by row is faster
-        indices = range(state.shape[0]) if rows is None else rows
+    count = state.shape[0] if rows is None else len(rows)
+    if keys is None and count <= 4:  # a few rows: row by row is faster
+        indices = range(count) if rows is None else rows
         return [row_info(state[i], dt)[0] for i in indices]
     s = state.copy() if rows is None else state[list(rows)]
-    n = s.shape[0]
     wanted = None if keys is None else set(keys)
     if wanted is not None:
         unknown = wanted - set(INFO_KEYS)
         if unknown:
             raise ValueError(f"keys: unknown info keys {sorted(unknown)}; known: {list(INFO_KEYS)}")
         if not wanted:
-            return [{} for _ in range(n)]
+            return [{} for _ in range(count)]
     names: list[str] = []
     columns: list[Any] = []
-    for key, col in _SCALARS:
-        if wanted is None or key in wanted:
-            names.append(key)
-            columns.append(s[:, col].tolist())
-    for key, part, shape in _ARRAYS:
-        if wanted is None or key in wanted:
-            names.append(key)
-            columns.append(list(s[:, part].reshape(n, *shape)))
-    for key, col in _BOOLS:
-        if wanted is None or key in wanted:
-            names.append(key)
-            columns.append((s[:, col] != 0.0).tolist())
-    for key, col in _TIMES:
-        if wanted is None or key in wanted:
-            names.append(key)
-            columns.append((s[:, col] * dt).tolist())
+    for field in _FIELDS:
+        if wanted is None or field[0] in wanted:
+            names.append(field[0])
+            column = _column(s, dt, field)
+            columns.append(list(column) if field[3] == "array" else column.tolist())
     return [dict(zip(names, values, strict=True)) for values in zip(*columns, strict=True)]

@@ -128,3 +128,49 @@ def test_evaluation_reexports_the_registry() -> None:
 
     assert evaluation.make_agent is make_agent
     assert evaluation.AGENT_NAMES == AGENT_NAMES and evaluation.SB3_ALGOS == SB3_ALGOS
+
+
+def _agent_imports() -> dict[str, set[str]]:
+    """Module -> the modules it imports (also inside functions), for every module of agents/."""
+    import ast
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[1] / "agents"
+    names = {p.stem for p in folder.glob("*.py")}
+    graph: dict[str, set[str]] = {}
+    for file in folder.glob("*.py"):
+        edges: set[str] = set()
+        for node in ast.walk(ast.parse(file.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                edges |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                if node.level == 1:
+                    if node.module:
+                        edges.add(f"agents.{node.module}")
+                    else:
+                        edges |= {f"agents.{a.name}" for a in node.names if a.name in names}
+                elif node.module:
+                    edges.add(node.module)
+        graph[f"agents.{file.stem}"] = edges
+    return graph
+
+
+def test_agents_import_no_experiments_and_have_no_cycles() -> None:
+    graph = _agent_imports()
+    for module, edges in graph.items():
+        upper = sorted(e for e in edges if e == "experiments" or e.startswith("experiments."))
+        assert not upper, f"{module} imports {upper}"
+    local = {m: {e for e in edges if e in graph and e != m} for m, edges in graph.items()}
+    state: dict[str, int] = {}
+
+    def visit(module: str, path: list[str]) -> None:
+        state[module] = 1
+        for target in local[module]:
+            assert state.get(target) != 1, f"import cycle: {' -> '.join([*path, target])}"
+            if target not in state:
+                visit(target, [*path, target])
+        state[module] = 2
+
+    for module in local:
+        if module not in state:
+            visit(module, [module])

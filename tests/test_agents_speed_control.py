@@ -9,11 +9,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import releq_gym  # noqa: F401
+import releq_gym
 from agents.speed_control import SpeedControlAgent, SpeedControlPolicy
 from releq_gym.control import speed_control
 
-IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+IDS = list(releq_gym.env_ids())
 
 
 def run(env, agent, seed=0, options=None, steps=None):

@@ -17,7 +17,7 @@ import pytest
 import releq_gym
 from releq_gym.envs import PlanarBodyEnv, SatelliteEnv, episode_steps
 
-IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+IDS = list(releq_gym.env_ids())
 INFO_KEYS = {
     "g", "xi", "g_ref", "t", "speed", "target_speed", "force", "transverse_velocity", "pose_error",
     "cost_speed", "cost_transverse", "cost_pose", "cost_force", "diverged", "termination_penalty",

@@ -9,9 +9,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+import releq_gym
 from releq_gym.envs import ACCURATE_SUBSTEPS
 
-IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+IDS = list(releq_gym.env_ids())
 
 
 @pytest.mark.parametrize("env_id", IDS)

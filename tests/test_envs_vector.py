@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-import releq_gym  # noqa: F401  (registers the ids)
+import releq_gym
 
-IDS = ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+IDS = list(releq_gym.env_ids())
 # short episodes, a low divergence bound and strong forces: both truncations and terminations
 KW = {"duration": 25 * 2 * math.pi / 64, "xi_limit": 1.0, "max_force": 3.0, "perturbation": 0.05}
 N = 6

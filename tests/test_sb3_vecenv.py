@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-import releq_gym  # noqa: F401 - registers the ids
+import releq_gym
 
 pytest.importorskip("stable_baselines3")
 
@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import (  # noqa: E402
 
 from releq_gym.sb3 import VecEnvAdapter, make_vec_env, split_vector_info  # noqa: E402
 
-OUR_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
+OUR_IDS = releq_gym.env_ids()
 SHORT = {"max_episode_steps": 40}  # several episodes per test, for both paths
 
 

@@ -236,9 +236,14 @@ class PlanarBodyEnv(ReleqEnv):
 
 
 class PlanarBodyVectorEnv(ReleqVectorEnv):
-    """``num_envs`` planar bodies in one compiled batch (the vector entry point of
-    ``ReleqPlanarBody-v0``); same keywords as :class:`PlanarBodyEnv` plus ``num_envs`` and
-    ``max_episode_steps`` (see :mod:`releq_gym.envs.vector`)."""
+    """``num_envs`` planar bodies in one compiled batch, the vector entry point of ``ReleqPlanarBody-v0``
+    (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``).
+
+    The same task, keywords, limits and time limit as :class:`PlanarBodyEnv` (every sub-environment
+    reproduces it bit for bit for the same seeds and actions) plus ``num_envs`` (at most
+    ``10**7``); Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
+    ``info``) as documented in :mod:`releq_gym.envs.vector`. It does not render.
+    """
 
     def __init__(
         self,

@@ -201,9 +201,14 @@ class SatelliteEnv(ReleqEnv):
 
 
 class SatelliteVectorEnv(ReleqVectorEnv):
-    """``num_envs`` satellites in one compiled batch (the vector entry point of
-    ``ReleqSatellite-v0``); same keywords as :class:`SatelliteEnv` plus ``num_envs`` and
-    ``max_episode_steps`` (see :mod:`releq_gym.envs.vector`)."""
+    """``num_envs`` satellites in one compiled batch, the vector entry point of ``ReleqSatellite-v0``
+    (``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``).
+
+    The same task, keywords, limits and time limit as :class:`SatelliteEnv` (every sub-environment
+    reproduces it bit for bit for the same seeds and actions) plus ``num_envs`` (at most
+    ``10**7``); Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
+    ``info``) as documented in :mod:`releq_gym.envs.vector`. It does not render.
+    """
 
     def __init__(
         self,

@@ -1,7 +1,8 @@
 """Where the cells of a benchmark run: in this process, in a local process pool, or on Ray.
 
-Every backend runs the same function, :func:`experiments.benchmark.cell.execute_run`, on the same
-cells and reports each finished cell to the driver, which alone writes the session log, the
+Every backend runs the same function (by default :func:`experiments.benchmark.cell.execute_run`;
+any module-level ``function(cell, out, threads)`` may be given, e.g. by another grid of cells) on
+the same cells and reports each finished cell to the driver, which alone writes the session log, the
 failure list and the tables. Results, tables and resume therefore do not depend on the backend.
 
 * ``local`` -- ``jobs == 1``: the cells one after the other in this process; ``jobs > 1``: a
@@ -23,16 +24,14 @@ import socket
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from agents.errors import ConfigError
-
-if TYPE_CHECKING:
-    from .config import RunSpec
 
 __all__ = [
     "BACKENDS",
     "DISTRIBUTED_HINT",
+    "CellFunction",
     "Done",
     "check_address",
     "check_backend",
@@ -48,11 +47,13 @@ BACKENDS = ("local", "ray")
 DISTRIBUTED_HINT = 'pip install "releq_gym[distributed]"'
 
 #: ``done(spec, error)``: a cell finished (``error`` is ``None``) or raised ``error``.
-Done = Callable[["RunSpec", "BaseException | None"], None]
+Done = Callable[[Any, "BaseException | None"], None]
+#: ``function(cell, out, threads)``: runs one cell, writes its result under ``out``.
+CellFunction = Callable[[Any, Any, int], Any]
 
 
 def run_cells(
-    todo: Sequence[RunSpec],
+    todo: Sequence[Any],
     out: Path,
     done: Done,
     *,
@@ -62,25 +63,34 @@ def run_cells(
     address: str | None = None,
     max_retries: int = 3,
     started: Callable[[], None] | None = None,
+    function: CellFunction | None = None,
 ) -> None:
     """Run every cell of ``todo`` on ``backend``, calling ``done`` as each one ends.
 
     ``started()`` is called once the backend is ready (Ray connected), before the first cell.
+    ``function(cell, out, threads)`` runs one cell (default
+    :func:`~experiments.benchmark.cell.execute_run`); it must be importable by name (module
+    level) so that worker processes and Ray workers can load it.
 
     Raises:
         ConfigError: For an unknown backend, a missing Ray installation or an unreachable
             ``address``.
     """
     check_backend(backend, address)
+    if function is None:
+        from .cell import execute_run
+
+        function = execute_run
+    run: CellFunction = function
     on_ready = started or (lambda: None)
     if not todo:
         on_ready()
         return
     if backend == "local":
         on_ready()
-        _run_local(todo, out, done, jobs, threads)
+        _run_local(run, todo, out, done, jobs, threads)
     else:
-        _run_ray(todo, out, done, jobs, threads, address, max_retries, on_ready)
+        _run_ray(run, todo, out, done, jobs, threads, address, max_retries, on_ready)
 
 
 def check_backend(backend: str, address: str | None = None) -> None:
@@ -100,9 +110,14 @@ def check_backend(backend: str, address: str | None = None) -> None:
 
 
 # ------------------------------------------------------------------------------------ local
-def _run_local(todo: Sequence[RunSpec], out: Path, done: Done, jobs: int, threads: int) -> None:
-    from .cell import execute_run
-
+def _run_local(
+    execute_run: CellFunction,
+    todo: Sequence[Any],
+    out: Path,
+    done: Done,
+    jobs: int,
+    threads: int,
+) -> None:
     if jobs <= 1:
         for spec in todo:
             try:
@@ -206,7 +221,8 @@ def ray_session(
 
 
 def _run_ray(
-    todo: Sequence[RunSpec],
+    execute_run: CellFunction,
+    todo: Sequence[Any],
     out: Path,
     done: Done,
     jobs: int,
@@ -215,8 +231,6 @@ def _run_ray(
     max_retries: int,
     on_ready: Callable[[], None],
 ) -> None:
-    from .cell import execute_run
-
     import_ray()
     with ray_session(address, num_cpus=jobs * threads) as ray:
         on_ready()

@@ -174,6 +174,21 @@ def run_from_args(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def _terminate_as_interrupt() -> None:
+    """SIGTERM takes the path of Ctrl-C (the session is recorded, Ray is stopped); main thread
+    only."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+
+    def handler(_signum: int, _frame: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m experiments.benchmark --config NAME|FILE --out DIR [--jobs N] [--backend ray]``."""
     parser = argparse.ArgumentParser(
@@ -182,6 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     add_arguments(parser)
     args = parser.parse_args(argv)
+    _terminate_as_interrupt()
     try:
         return run_from_args(args)
     except ConfigError as error:

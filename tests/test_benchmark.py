@@ -238,3 +238,47 @@ def test_missing_ray_names_the_extra(tmp_path: Path, monkeypatch: pytest.MonkeyP
         run_benchmark(config, tmp_path / "out", backend="ray")
     assert DISTRIBUTED_HINT in str(error.value) and "--backend ray" in str(error.value)
     assert DISTRIBUTED_HINT == 'pip install "releq_gym[distributed]"'
+
+
+def test_parser_modules_are_light() -> None:
+    """Building the ``releq benchmark`` / ``releq tune`` parsers loads no heavy package."""
+    code = (
+        "import argparse, sys\n"
+        "import experiments.benchmark as b, experiments.tune as t\n"
+        "b.add_arguments(argparse.ArgumentParser()); t.add_arguments(argparse.ArgumentParser())\n"
+        "heavy = ('gymnasium', 'torch', 'stable_baselines3', 'agents.evaluation', 'ray', 'optuna')\n"
+        "print([m for m in heavy if m in sys.modules])\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+@pytest.mark.slow
+def test_configs_by_name_in_a_non_editable_install(tmp_path: Path) -> None:
+    """A copy installed with ``pip install --target`` (not editable) finds its packaged configs
+    and hyperparameters from another working directory."""
+    root = Path(__file__).resolve().parents[1]
+    target = tmp_path / "site"
+    pip = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-index",
+           "--no-build-isolation", "--target", str(target), str(root)]  # fmt: skip
+    built = subprocess.run(pip, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    if built.returncode != 0:
+        pytest.skip(f"cannot build the package here: {built.stderr[-300:]}")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    where = subprocess.run(
+        [sys.executable, "-c", "import experiments; print(experiments.__file__)"],
+        cwd=elsewhere, env=env, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert where.stdout.startswith(str(target)), where.stdout + where.stderr
+    out = tmp_path / "out"
+    for argv in (["--list-configs"], ["--config", "smoke", "--out", str(out), "--tables-only"]):
+        done = subprocess.run(
+            [sys.executable, "-m", "experiments.benchmark", *argv],
+            cwd=elsewhere, env=env, capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+    assert "smoke" in (out / "benchmark.md").read_text()
+    assert str(target) in (out / "benchmark.md").read_text()  # the installed copy's config

@@ -446,3 +446,38 @@ def test_info_builders_follow_the_table():
     for got, i in zip(few, [4, 1], strict=True):
         assert tuple(got) == INFO_KEYS and got["speed"] == state[i, 24]
     assert [set(x) for x in some] == [{"speed", "g"}] * 3
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_set_parameters_simulates_another_system_from_the_next_reset(env_id):
+    from releq_gym.mechanics import rkmk4_step
+
+    env = gym.make(env_id).unwrapped
+    nominal = env.system
+    other = {"mass": 2.0, "arm": 0.5} if "Planar" in env_id else {"inertia": (1.5, 2.5, 4.0)}
+    env.reset(seed=0)
+    env.set_parameters(**other)
+    _, info = env.step(np.zeros(2, np.float32))[3:]  # the running episode is unchanged
+    assert "parameters" not in info
+    _, info = env.reset(seed=0)
+    assert env.system is nominal  # what a model-based agent knows
+    assert {k: info["parameters"][k] for k in other} == other
+    g, xi = info["g"], info["xi"]
+    a = np.array([0.7, -0.4], np.float32)
+    info = env.step(a)[4]
+    true = env.config.system
+    assert true is not nominal and np.allclose(
+        info["parameters"][next(iter(other))], other[next(iter(other))]
+    )
+    g1, xi1 = rkmk4_step(true, g, xi, env.max_force * a.astype(float), env.dt, env.substeps)
+    np.testing.assert_allclose(info["xi"], xi1, rtol=0, atol=1e-12)
+    assert env.controller_state()["parameters"] == info["parameters"]
+    env.set_parameters()  # back to nominal at the next reset
+    _, info = env.reset(seed=0)
+    assert "parameters" not in info and env.config.system is nominal
+    with pytest.raises(ValueError, match="set_parameters.*unknown"):
+        env.set_parameters(mas=1.0)
+    with pytest.raises(ValueError, match="inertia|mass"):
+        env.set_parameters(
+            **({"mass": 1e30} if "Planar" in env_id else {"inertia": (1.0, 1.0, 2.0)})
+        )

@@ -13,7 +13,9 @@ is never continued, so its termination charge is never paid twice). A ``reset`` 
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -83,6 +85,48 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         self._info: dict[str, Any] | None = None
         self._done = False
         self._renderer: Any = None
+        # set_parameters: the nominal config (whose system `system` reports), a pending one and
+        # the true physical values of the running episode (None: nominal)
+        self._nominal = self._config
+        self._pending: tuple[TaskConfig, dict[str, Any] | None] | None = None
+        self._parameters: dict[str, Any] | None = None
+        self._physical: dict[str, Any] = {}
+        self._system_builder: Callable[..., MechanicalSystem] | None = None
+
+    # ------------------------------------------------------------------ re-parameterisation
+    @property
+    def system(self) -> MechanicalSystem:
+        """The nominal mechanical system (the constructor's parameters; see set_parameters)."""
+        return self._nominal.system
+
+    @property
+    def physical_parameters(self) -> dict[str, Any]:
+        """The nominal physical keywords (e.g. ``mass``, ``inertia``, ``arm``), a copy."""
+        return dict(self._physical)
+
+    def set_parameters(self, **physical: Any) -> None:
+        """Simulate other physical parameters from the next ``reset`` on (domain randomisation).
+
+        ``physical`` holds keywords of :attr:`physical_parameters` (the others keep their nominal
+        values); no keyword returns to the nominal system. The new system is validated now (the
+        same checks and limits as the constructor; an error names the parameter) and takes effect
+        at the next ``reset``. ``system`` stays the nominal one (what a model-based agent knows);
+        while other values are simulated, ``info["parameters"]`` holds them.
+        """
+        unknown = set(physical) - set(self._physical)
+        if unknown:
+            raise ValueError(
+                f"set_parameters: unknown parameters {sorted(unknown)}; "
+                f"known: {sorted(self._physical)}"
+            )
+        if self._system_builder is None:  # pragma: no cover - a ReleqEnv(system) without builder
+            raise NotImplementedError(f"{type(self).__name__} has no physical parameters to set")
+        if not physical:
+            self._pending = (self._nominal, None)
+            return
+        values = {**self._physical, **physical}
+        config = dataclasses.replace(self._nominal, system=self._system_builder(**values))
+        self._pending = (config, values)
 
     # ------------------------------------------------------------------ scripted controllers
     def controller_state(self) -> dict[str, Any]:
@@ -92,18 +136,26 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         """
         if self._info is None:
             raise RuntimeError("call reset() before controller_state()")
-        return row_info(self._state[0], self._config.dt)[0]
+        info = row_info(self._state[0], self._config.dt)[0]
+        if self._parameters is not None:
+            info["parameters"] = dict(self._parameters)
+        return info
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if self._pending is not None:
+            self._config, self._parameters = self._pending
+            self._pending = None
         c = self._config
         parsed = c.reset_options(options)  # raises before seeding or drawing
         super().reset(seed=seed)
         c.sample_reset(self.np_random, parsed, self._state[0])
         task_reset(c.code, c.params, self._state, self._obs, self._active)
         info, _ = row_info(self._state[0], c.dt)
+        if self._parameters is not None:
+            info["parameters"] = dict(self._parameters)
         self._info = info
         self._done = False
         if self.render_mode is not None:
@@ -130,6 +182,8 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         ):
             raise ValueError(f"action must be finite, got {action!r}")
         info, v = row_info(self._state[0], c.dt)
+        if self._parameters is not None:
+            info["parameters"] = dict(self._parameters)
         self._info = info
         terminated = v[COL_TERMINATED] != 0.0
         truncated = v[COL_TRUNCATED] != 0.0

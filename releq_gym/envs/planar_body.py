@@ -178,7 +178,9 @@ class PlanarBodyEnv(ReleqEnv):
 
     The unwrapped environment exposes read-only `system`, `dt`, `max_force`, `duration`,
     `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`,
-    `observation_layout`.
+    `observation_layout`, `physical_parameters`. `set_parameters(**physical)` simulates other
+    physical parameters from the next `reset` on (validated now; `system` stays the nominal one,
+    `info["parameters"]` holds the simulated values).
 
     ## Rendering
 
@@ -229,6 +231,8 @@ class PlanarBodyEnv(ReleqEnv):
             xi_limit=xi_limit,
             pose_limit=(math.pi, _offset_limit(offset_limit, xi_limit, duration, perturbation)),
         )
+        self._physical = {"mass": mass, "inertia": inertia, "arm": arm}
+        self._system_builder = planar_body
 
     def _make_renderer(self) -> PlanarRenderer:
         assert self.render_mode is not None  # a renderer is made only when rendering

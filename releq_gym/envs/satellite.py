@@ -147,7 +147,9 @@ class SatelliteEnv(ReleqEnv):
 
     The unwrapped environment exposes read-only `system`, `dt`, `max_force`, `duration`,
     `max_episode_steps`, `substeps`, `steps_per_period`, `reward_weights`, `xi_limit`,
-    `observation_layout`.
+    `observation_layout`, `physical_parameters`. `set_parameters(**physical)` simulates other
+    physical parameters from the next `reset` on (validated now; `system` stays the nominal one,
+    `info["parameters"]` holds the simulated values).
 
     ## Rendering
 
@@ -194,6 +196,8 @@ class SatelliteEnv(ReleqEnv):
             xi_limit=xi_limit,
             pose_limit=(math.pi, math.pi),
         )
+        self._physical = {"inertia": inertia}
+        self._system_builder = satellite
 
     def _make_renderer(self) -> SatelliteRenderer:
         assert self.render_mode is not None  # a renderer is made only when rendering

@@ -124,18 +124,21 @@ def test_wall_note_formats() -> None:
 
 
 # ------------------------------------------------------------------------------------ ray
-DETERMINISTIC = [
+#: The deterministic agents, and PPO (deterministic given its seed and one torch thread).
+COMPARED = [
     "zero",
     {"name": "scripted", "kwargs": {"epsilon": 0.1}},
     {"name": "mpc", "episodes": 1},
-]
+    {"name": "ppo", "seeds": [0], "timesteps": 256, "eval_freq": 0, "checkpoint_freq": 0,
+     "overrides": {"n_envs": 2, "n_steps": 128, "batch_size": 64, "n_epochs": 1}},
+]  # fmt: skip
 
 
 @pytest.mark.slow
 def test_ray_backend_gives_the_local_numbers_and_resumes(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     pytest.importorskip("casadi")
-    config = _config(tmp_path, DETERMINISTIC)
+    config = _config(tmp_path, COMPARED)
     local, on_ray = tmp_path / "local", tmp_path / "ray"
     messages: list[tuple[str, int, int]] = []
     run_benchmark(config, local, reps=500)
@@ -143,17 +146,17 @@ def test_ray_backend_gives_the_local_numbers_and_resumes(tmp_path: Path) -> None
         config, on_ray, jobs=2, backend="ray", reps=500, progress=lambda *m: messages.append(m)
     )
     assert _episodes(local) == _episodes(on_ray)
-    assert len(_episodes(local)) == 2 * (2 + 2 + 1)
-    assert (local / "benchmark.csv").read_text().count("\n") == 7
+    assert len(_episodes(local)) == 2 * (2 + 2 + 1 + 2)
+    assert (local / "benchmark.csv").read_text().count("\n") == 9
     # progress as with the local backend: one message per cell, counting up to the total
-    assert [m[1] for m in messages] == list(range(7)) and {m[2] for m in messages} == {6}
+    assert [m[1] for m in messages] == list(range(9)) and {m[2] for m in messages} == {8}
     for spec in plan_runs(load_config(config)):
         record = json.loads((spec.directory(on_ray) / "evaluation.json").read_text())
         assert record["fingerprint"] == spec.fingerprint()
     # rerun on Ray: every cell is skipped, the tables keep their numbers
     before = _episodes(on_ray)
     run_benchmark(config, on_ray, jobs=2, backend="ray", reps=500)
-    assert [s["runs_executed"] for s in read_sessions(on_ray)] == [6, 0]
+    assert [s["runs_executed"] for s in read_sessions(on_ray)] == [8, 0]
     assert _episodes(on_ray) == before
 
 

@@ -64,7 +64,8 @@ def test_sampled_agent_within_2x_of_continuous_reference(env_id):
 @pytest.mark.parametrize("env_id", IDS)
 def test_average_sampling_is_also_accurate(env_id):
     """Sampling by the step average (4-point Gauss-Legendre) is as good as the midpoint, within 3x
-    (the notes: 8.7e-5 against 6.0e-5 on the planar body; the step's start would be 100x worse)."""
+    (measured: 8.7e-5 against 6.0e-5 on the planar body; the step's start would be 100x worse, see
+    agents.speed_control)."""
     env = gym.make(env_id)
     errors = {}
     for sampling in ("midpoint", "average"):
@@ -161,7 +162,7 @@ def test_bad_use():
 
 
 def test_finer_steps_approach_the_continuous_reference():
-    """Notes sec. 5: satellite, sigma = 0.3, rho = 1, midpoint sampling: about 3.6e-4 at 64 steps per
+    """Satellite, sigma = 0.3, rho = 1, midpoint sampling: about 3.4e-4 at 64 steps per
     2 pi and 2.3e-4 (the continuous-time value) at 128."""
     from releq_gym.envs import episode_steps
 

@@ -273,7 +273,7 @@ CASES: dict[str, Case] = {
         _evaluate("--mpc-config", str(f["root"] / "none.yaml"), agent="mpc"),
         [str(f["root"] / "none.yaml")],
     ),
-    # ------------------------------------------------------------------ benchmark, figures
+    # ------------------------------------------- benchmark, tune, robustness, figures
     "benchmark unknown --config name": lambda f: (
         ["benchmark", "--config", "nosuch", "--out", str(f["root"] / "b1")],
         ["nosuch", "smoke"],
@@ -293,6 +293,18 @@ CASES: dict[str, Case] = {
     "benchmark without --config": lambda f: (
         ["benchmark", "--out", str(f["root"] / "b5")],
         ["--config"],
+    ),
+    "tune --trials 0": lambda f: (
+        ["tune", "--env", ENV, "--trials", "0", "--out", str(f["root"] / "tu1")],
+        ["--trials"],
+    ),
+    "tune unknown --env": lambda f: (
+        ["tune", "--env", "Nope-v0", "--out", str(f["root"] / "tu2")],
+        ["Nope-v0"],
+    ),
+    "robustness unknown --config name": lambda f: (
+        ["robustness", "--config", "nosuch", "--out", str(f["root"] / "r1")],
+        ["nosuch"],
     ),
     "figures missing --benchmark": lambda f: (
         ["figures", "--skip-paper", "--benchmark", str(f["root"] / "none")],

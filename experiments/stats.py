@@ -72,6 +72,10 @@ class Interval:
         return f"{f(self.point)} [{f(self.low)}, {f(self.high)}]"
 
 
+#: Scores of one task (a 1-D sequence) or of several tasks (one sequence per task, the strata).
+Scores = np.ndarray | Sequence[float] | Sequence[Sequence[float]]
+
+
 def _iqm_rows(x: np.ndarray) -> np.ndarray:
     return np.asarray(_stats.trim_mean(x, proportiontocut=0.25, axis=-1), dtype=np.float64)
 
@@ -101,10 +105,8 @@ def median(scores: np.ndarray | Sequence[float]) -> float:
     return float(np.median(flat)) if flat.size else float("nan")
 
 
-def _strata(scores: np.ndarray | Sequence[Sequence[float]]) -> list[np.ndarray]:
-    if isinstance(scores, np.ndarray) or (
-        len(scores) > 0 and np.isscalar(scores[0])
-    ):
+def _strata(scores: Scores) -> list[np.ndarray]:
+    if isinstance(scores, np.ndarray) or (len(scores) > 0 and np.isscalar(scores[0])):
         array = np.asarray(scores, dtype=np.float64)
         if array.ndim == 1:
             return [array]
@@ -127,7 +129,7 @@ def _percentiles(values: np.ndarray, low_q: float, high_q: float) -> tuple[float
 
 
 def stratified_bootstrap_ci(
-    scores: np.ndarray | Sequence[Sequence[float]],
+    scores: Scores,
     statistic: Statistic = _iqm_rows,
     reps: int = DEFAULT_REPS,
     confidence: float = 0.95,
@@ -170,7 +172,7 @@ def stratified_bootstrap_ci(
 
 
 def iqm_ci(
-    scores: np.ndarray | Sequence[Sequence[float]],
+    scores: Scores,
     reps: int = DEFAULT_REPS,
     confidence: float = 0.95,
     seed: int | None = 0,
@@ -180,7 +182,7 @@ def iqm_ci(
 
 
 def median_ci(
-    scores: np.ndarray | Sequence[Sequence[float]],
+    scores: Scores,
     reps: int = DEFAULT_REPS,
     confidence: float = 0.95,
     seed: int | None = 0,

@@ -220,6 +220,16 @@ def _split(trials: int, workers: int) -> list[int]:
     return [trials // workers + (i < trials % workers) for i in range(workers)]
 
 
+def _sampler_seed(seed: int, worker: int, shared: bool) -> int:
+    """``seed + worker``; for a shared storage also the host and process (see :func:`run_study`)."""
+    if not shared:
+        return seed + worker
+    import hashlib
+
+    key = f"{seed}:{worker}:{platform.node()}:{os.getpid()}".encode()
+    return int.from_bytes(hashlib.sha256(key).digest()[:4], "little")
+
+
 def _optimize(
     env_id: str,
     trials: int,
@@ -282,7 +292,11 @@ def run_study(
         out: Report folder (and the default storage's).
         n_evaluations: Validations per trial (the pruner's steps).
         eval_episodes: Episodes per validation.
-        seed: Training seed of every trial; worker ``i``'s sampler is seeded ``seed + i``.
+        seed: Training seed of every trial. With the default storage worker ``i``'s sampler is
+            seeded ``seed + i`` (a study of one worker is reproducible); with an explicit
+            ``storage`` each worker's sampler seed also mixes in the host name and process id, so
+            that workers on several machines started with the same flags sample different
+            start-up trials.
         timeout: Seconds per worker.
         env_kwargs: Environment keywords.
         n_envs: Training environments per trial.
@@ -302,6 +316,7 @@ def run_study(
     out.mkdir(parents=True, exist_ok=True)
     default_name, default_storage = study_location(out, env_id)
     name = study_name or default_name
+    shared = storage is not None
     storage = storage or default_storage
     optuna.create_study(
         study_name=name, storage=open_storage(storage), load_if_exists=True, direction="maximize"
@@ -325,7 +340,7 @@ def run_study(
     start = time.perf_counter()
     shares = [k for k in _split(trials, max(1, n_workers)) if k > 0]
     if len(shares) <= 1:
-        _optimize(trials=trials, sampler_seed=seed, **common)  # type: ignore[arg-type]
+        _optimize(trials=trials, sampler_seed=_sampler_seed(seed, 0, shared), **common)  # type: ignore[arg-type]
     else:
         import multiprocessing
 
@@ -333,7 +348,7 @@ def run_study(
         workers = [
             context.Process(
                 target=_optimize,
-                kwargs={**common, "trials": share, "sampler_seed": seed + i},
+                kwargs={**common, "trials": share, "sampler_seed": _sampler_seed(seed, i, shared)},
                 name=f"tune-worker-{i}",
             )
             for i, share in enumerate(shares)

@@ -285,3 +285,22 @@ def test_configs_by_name_in_a_non_editable_install(tmp_path: Path) -> None:
         assert done.returncode == 0, done.stderr
     assert "smoke" in (out / "benchmark.md").read_text()
     assert str(target) in (out / "benchmark.md").read_text()  # the installed copy's config
+
+
+def test_a_cell_whose_result_is_not_visible_is_a_failure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As on a cluster whose nodes do not share --out: the cell 'finishes' elsewhere."""
+    from experiments.benchmark import backends
+
+    def elsewhere(todo: Any, out: Any, done: Any, **kwargs: Any) -> None:
+        kwargs["started"]()
+        for spec in todo:
+            done(spec, None)
+
+    monkeypatch.setattr("experiments.benchmark.runner.run_cells", elsewhere)
+    assert backends.run_cells is not elsewhere
+    config = _config(tmp_path, ["zero"])
+    run_benchmark(config, tmp_path / "out", reps=100)
+    failures = json.loads((tmp_path / "out" / "failures.json").read_text())
+    assert len(failures) == 2 and all("every node shares" in f["error"] for f in failures)

@@ -5,6 +5,10 @@ result) is skipped, so an interrupted benchmark resumes where it stopped (a part
 resumes from its last checkpoint). A cell that raises is recorded in ``failures.json`` and in the
 table's notes; the other cells go on. The session's wall time is recorded in ``sessions.json`` as
 the session goes (:class:`~experiments.benchmark.store.SessionLog`).
+
+Cells write into ``out`` wherever they run; on a Ray cluster of several machines ``out`` must
+therefore be a folder that every node sees at the same path (a shared file system). A cell that
+finished on a node whose ``out`` the driver cannot see is reported as a failure saying so.
 """
 
 from __future__ import annotations
@@ -13,11 +17,12 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from agents.errors import ConfigError
 from agents.io import atomic_write_text
 
 from .backends import check_backend, run_cells
 from .config import RunSpec, load_config, plan_runs
-from .store import SessionLog, run_done, write_failures
+from .store import SessionLog, evaluation_file, run_done, write_failures
 from .tables import Row, write_tables
 
 __all__ = ["Progress", "run_benchmark"]
@@ -72,6 +77,12 @@ def run_benchmark(
     session = SessionLog(out, jobs=jobs, backend=backend, heartbeat=heartbeat)
 
     def done(spec: RunSpec, error: BaseException | None) -> None:
+        if error is None and not evaluation_file(spec, out).is_file():
+            error = ConfigError(
+                f"{evaluation_file(spec, out)}: the cell finished but its evaluation is not "
+                "visible here; with a Ray cluster --out must be a folder every node shares "
+                "(the same path on a shared file system)"
+            )
         count["executed"] += 1
         session.update(count["executed"])
         if error is not None:

@@ -3,6 +3,7 @@
 Config (YAML)::
 
     name: standard
+    description: "one line, shown by --list-configs"
     envs: [ReleqPlanarBody-v0, ReleqSatellite-v0]
     env_kwargs: {}                  # every environment, training and evaluation alike
     evaluation: {episodes: 10, seed: 0, speed_tolerance: 0.01}

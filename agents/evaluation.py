@@ -37,13 +37,8 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
-# The agent names and constructor live in agents.registry; these names stay importable from here.
-from .registry import AGENT_NAMES, SB3_ALGOS, make_agent
-
 __all__ = [
     "Agent",
-    "AGENT_NAMES",
-    "SB3_ALGOS",
     "METRIC_DOCS",
     "SPEED_TOLERANCE",
     "SATURATION_TOLERANCE",
@@ -56,7 +51,6 @@ __all__ = [
     "evaluation_seeds",
     "run_episode",
     "evaluate",
-    "make_agent",
     "summarize",
 ]
 

@@ -123,11 +123,11 @@ def test_a_new_agent_is_one_entry() -> None:
         AGENTS.pop("gain")
 
 
-def test_evaluation_reexports_the_registry() -> None:
+def test_the_registry_is_the_one_home_of_agent_names() -> None:
     import agents.evaluation as evaluation
 
-    assert evaluation.make_agent is make_agent
-    assert evaluation.AGENT_NAMES == AGENT_NAMES and evaluation.SB3_ALGOS == SB3_ALGOS
+    for name in ("make_agent", "AGENT_NAMES", "SB3_ALGOS"):
+        assert not hasattr(evaluation, name)
 
 
 def _agent_imports() -> dict[str, set[str]]:

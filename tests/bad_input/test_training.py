@@ -315,8 +315,11 @@ def test_damaged_checkpoint_statistics_fall_back(copy: Path) -> None:
 def test_every_checkpoint_damaged_restarts_from_scratch(copy: Path) -> None:
     for name in ("model_128.zip", "model_256.zip"):
         (copy / "checkpoints" / name).write_bytes(b"garbage")
-    with pytest.warns(RunRecoveryWarning, match="falling back to nothing"):
+    with pytest.warns(RunRecoveryWarning) as caught:
         result = _resume(copy)
+    messages = [str(w.message) for w in caught]
+    assert any("model_256.zip" in m and "falling back to the previous" in m for m in messages)
+    assert any("model_128.zip" in m and "falling back to nothing" in m for m in messages)
     assert result.resumed_from is None and result.timesteps == 384
 
 

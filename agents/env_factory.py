@@ -31,15 +31,10 @@ def make_train_env(env_id: str, n_envs: int, seed: int, env_kwargs: Mapping[str,
     Returns:
         A ``VecEnv``.
     """
-    import inspect
-
     import releq_gym  # noqa: F401 - registers the ids
     from releq_gym.sb3 import make_vec_env
 
-    parameter = inspect.signature(make_vec_env).parameters.get("env_kwargs")
-    if parameter is not None and parameter.kind is not inspect.Parameter.VAR_KEYWORD:
-        return make_vec_env(env_id, n_envs, seed, info_keys=(), env_kwargs=dict(env_kwargs))
-    return make_vec_env(env_id, n_envs, seed, info_keys=(), **dict(env_kwargs))
+    return make_vec_env(env_id, n_envs, seed, env_kwargs=dict(env_kwargs), info_keys=())
 
 
 def make_eval_env(env_id: str, env_kwargs: Mapping[str, Any]) -> gym.Env:

@@ -38,6 +38,29 @@ Measured over the grid ``{0.2, 0.225, ..., 0.4}^2`` by ``python -m experiments.a
 Other ranges work as long as ``duration`` leaves room for ``|target - initial| / (eps^2 rho_max)``
 primitives of ``4 pi``.
 
+Force bound: by default (``respect_bound=True``) the agent builds each primitive's first half
+before applying it and keeps its peak ``|u_i|`` at the instants it applies at most
+``force_margin * max_force`` (``force_margin = 0.9``): where the nominal ``(eps, rho)`` would exceed
+it, :func:`agents.force_bound.choose_primitive` shrinks ``rho`` (the speed step ``eps^2 rho``) by
+bisection, then tries ``rho = 0`` with smaller ``eps``. A primitive with no admissible choice (the
+correction of the measured error alone needs more force; or a second half, whose configuration
+correction is fixed by the measurement at its start, above the limit) is applied as it is, clipped
+by the environment, counted in ``episode_stats["infeasible_primitives"]``, and the agent's first
+one raises a :class:`~agents.force_bound.ForceBoundWarning`. At the standard settings of both ids
+the bound is not active (peak ``|u|`` at most 0.59 and 0.56 of ``max_force`` for the changes
+``0.2 -> 0.4``), so the agent applies exactly the nominal primitives (tested bitwise). Measured on
+the planar body with ``mass=2, inertia=0.5, arm=0.3``, ``0.2 -> 0.45``: at ``max_force`` 0.5 the
+nominal choice asks for 1.08 ``max_force`` (131 clipped actions), the bound-aware agent for 0.90
+(none clipped; target reached at ``t = 219`` instead of 156); at 0.2 the nominal choice diverges
+from the target (15480 clipped actions), the bound-aware agent reaches it at ``t = 1373`` (steps of
+about ``0.0023`` per primitive; ``experiments/results/bound_aware.md``, written by
+``python -m experiments.bound_aware``). The peak grows with the speed step (about
+``3.7 sqrt(eps^2 rho)`` on that body at ``sigma = 0.2``) and hardly with ``eps`` at a given step, so
+under an active bound the step, not ``eps``, sets the time to target. ``mode="fastest"`` takes per
+primitive the largest step towards the target that the bound and the accuracy budget
+``epsilon <= eps <= eps_max`` (0.3, the end of Proposition 10's regime), ``|rho| <= rho_max`` allow:
+``0.2 -> 0.4`` in 55 (planar) and 44 (satellite) time units instead of 119.
+
 :class:`SpeedControlPolicy` is the adapter for SB3's ``evaluate_policy``: ``predict(obs, state,
 episode_start, deterministic)`` reads the same information through the environments' public
 accessor ``controller_state()`` (the ``info`` of the latest reset/step; ``docs/design.md``), one
@@ -49,17 +72,40 @@ sub-environment).
 from __future__ import annotations
 
 import math
+import sys
 import time
+import warnings
 from typing import Any
 
 import numpy as np
 
 from releq_gym import env_ids
-from releq_gym.control import ChangeSpeedResult, Segment, change_speed_steps
+from releq_gym.control import (
+    EPS_REGIME,
+    ChangeSpeedResult,
+    RegimeWarning,
+    Segment,
+    change_speed_steps,
+)
 from releq_gym.mechanics import MechanicalSystem
-from releq_gym.validation import finite, in_range, positive
+from releq_gym.validation import ArgumentTypeError, finite, in_range, positive
 
-__all__ = ["DEFAULT_RHO_MAX", "SpeedControlAgent", "SpeedControlPolicy", "releq_attributes"]
+from .force_bound import (
+    DEFAULT_FORCE_MARGIN,
+    ForceBoundWarning,
+    check_force_margin,
+    check_mode,
+    choose_primitive,
+)
+
+__all__ = [
+    "DEFAULT_FORCE_MARGIN",
+    "DEFAULT_RHO_MAX",
+    "ForceBoundWarning",
+    "SpeedControlAgent",
+    "SpeedControlPolicy",
+    "releq_attributes",
+]
 
 #: Bound on |rho| when rho is chosen per primitive (rho=None).
 DEFAULT_RHO_MAX: float = 2.0
@@ -94,6 +140,18 @@ class SpeedControlAgent:
             ``info["target_speed"]`` with ``|rho| <= rho_max`` and then hold (``rho = 0``).
         rho_max: the bound on ``|rho|`` when ``rho is None`` (default :data:`DEFAULT_RHO_MAX`).
         sampling: ``"midpoint"`` (default) or ``"average"``.
+        respect_bound: choose each primitive's ``(eps, rho)`` so that its first half's peak force
+            (at the instants the agent applies) is at most ``force_margin * max_force``
+            (:mod:`agents.force_bound`; default ``True``). ``False``: the nominal choice always,
+            clipped by the environment where it exceeds the bound.
+        force_margin: the fraction of ``max_force`` a primitive may use, in ``(0, 1]``
+            (default :data:`DEFAULT_FORCE_MARGIN`, 0.9).
+        mode: ``"fixed"`` (default): ``eps = epsilon`` and the nominal ``rho`` shrunk where the
+            bound needs it; ``"fastest"`` (needs ``rho=None``): per primitive the largest speed
+            step ``eps^2 rho`` towards the target that the bound and the accuracy budget
+            ``epsilon <= eps <= eps_max``, ``|rho| <= rho_max`` allow.
+        eps_max: the largest ``eps`` of ``mode="fastest"`` (default
+            :data:`~releq_gym.control.EPS_REGIME`, 0.3, the end of the regime of Proposition 10).
 
     Attributes:
         primitives: the :class:`~releq_gym.control.ChangeSpeedResult` of each finished primitive.
@@ -103,6 +161,11 @@ class SpeedControlAgent:
             metrics: ``n_primitives`` (started), ``build_seconds_mean`` / ``build_seconds_max``
             (wall seconds to build one primitive's controls, both halves, incl. sampling them).
         saturated_steps: how many commanded actions had a component beyond ``[-1, 1]`` (clipped).
+        infeasible_primitives: how many primitives this episode had a half whose peak force
+            exceeded ``force_margin * max_force`` although the bound was respected (no admissible
+            ``(eps, rho)`` for the first half; the second half's correction, fixed by the
+            measurement at its start). The first one of an episode also raises a
+            :class:`~agents.force_bound.ForceBoundWarning`.
 
     Raises:
         ValueError: for bad parameters, or when ``2 pi / dt`` is not an integer (the primitive's
@@ -116,6 +179,10 @@ class SpeedControlAgent:
         rho: float | None = None,
         rho_max: float = DEFAULT_RHO_MAX,
         sampling: str = "midpoint",
+        respect_bound: bool = True,
+        force_margin: float = DEFAULT_FORCE_MARGIN,
+        mode: str = "fixed",
+        eps_max: float = EPS_REGIME,
     ) -> None:
         base, self.system = releq_attributes(env, "SpeedControlAgent")
         self.dt = float(base.dt)
@@ -126,6 +193,22 @@ class SpeedControlAgent:
         if sampling not in ("midpoint", "average"):
             raise ValueError(f"sampling must be 'midpoint' or 'average', got {sampling!r}")
         self.sampling = sampling
+        if not isinstance(respect_bound, (bool, np.bool_)):
+            raise ArgumentTypeError(f"respect_bound must be True or False, got {respect_bound!r}")
+        self.respect_bound = bool(respect_bound)
+        self.force_margin = check_force_margin(force_margin)
+        self.mode = check_mode(mode)
+        self.eps_max = in_range(
+            "eps_max", eps_max, self.epsilon, 1.0, high_open=True, why="epsilon <= eps_max < 1"
+        )
+        if self.mode == "fastest" and self.rho is not None:
+            raise ValueError(f"rho must be None with mode='fastest' (it chooses rho), got {rho!r}")
+        if self.mode == "fastest" and not self.respect_bound:
+            raise ValueError(
+                "mode='fastest' needs respect_bound=True (it searches under the bound)"
+            )
+        #: the admissible peak force of a primitive
+        self.force_limit = self.force_margin * self.max_force
         ratio = 2.0 * math.pi / self.dt
         steps = int(round(ratio))
         if steps < 1 or abs(ratio - steps) > 1e-9 * ratio:
@@ -148,16 +231,22 @@ class SpeedControlAgent:
         self.target_speed = 0.0
         self.peak_force = 0.0
         self.saturated_steps = 0
+        self.infeasible_primitives = 0
+        self._infeasible_now = False
+        self._warned = False
         self._build_seconds: list[float] = []
 
     @property
     def episode_stats(self) -> dict[str, float]:
-        """Primitives started this episode and the wall time to build each one's controls."""
+        """Primitives started this episode, the wall time to build each one's controls, and the
+        force-bound counters (``saturated_steps``, ``infeasible_primitives``)."""
         times = self._build_seconds
         return {
             "n_primitives": float(len(times)),
             "build_seconds_mean": float(np.mean(times)) if times else math.nan,
             "build_seconds_max": float(np.max(times)) if times else math.nan,
+            "saturated_steps": float(self.saturated_steps),
+            "infeasible_primitives": float(self.infeasible_primitives),
         }
 
     # ------------------------------------------------------------------ agent interface
@@ -170,6 +259,7 @@ class SpeedControlAgent:
         self.primitives = []
         self.peak_force = 0.0
         self.saturated_steps = 0
+        self.infeasible_primitives = 0
         self._build_seconds = []
         self._step = 0
         self._t0 = float(info["t"])
@@ -206,17 +296,81 @@ class SpeedControlAgent:
 
     def _start_primitive(self, g: np.ndarray, xi: np.ndarray) -> None:
         start = time.perf_counter()
-        rho = self.choose_rho()
-        self._generator = change_speed_steps(
-            self.system, self.epsilon, self.sigma, rho, self.g0, g, xi
-        )
-        self._load(next(self._generator))
+        self._infeasible_now = False
+        if not self.respect_bound:
+            self._generator = change_speed_steps(
+                self.system, self.epsilon, self.sigma, self.choose_rho(), self.g0, g, xi
+            )
+            self._apply(self._sample(next(self._generator)))
+        else:
+            self._start_bounded(g, xi)
         self._build_seconds.append(time.perf_counter() - start)
+
+    def _start_bounded(self, g: np.ndarray, xi: np.ndarray) -> None:
+        """Build the primitive whose (eps, rho) :func:`~agents.force_bound.choose_primitive` picks
+        (RegimeWarnings come from the first, nominal, build only)."""
+        builds = 0
+
+        def build(eps: float, rho: float) -> tuple[float, tuple[Any, np.ndarray]]:
+            nonlocal builds
+            builds += 1
+            with warnings.catch_warnings():
+                if builds > 1:
+                    warnings.simplefilter("ignore", RegimeWarning)
+                generator = change_speed_steps(self.system, eps, self.sigma, rho, self.g0, g, xi)
+                u = self._sample(next(generator))
+            return float(np.abs(u).max()), (generator, u)
+
+        choice = choose_primitive(
+            build,
+            self.force_limit,
+            mode=self.mode,
+            epsilon=self.epsilon,
+            rho_nominal=self.choose_rho() if self.mode == "fixed" else 0.0,
+            gap=self.target_speed - self.sigma,
+            eps_max=self.eps_max,
+            rho_max=self.rho_max,
+        )
+        self._generator, u = choice.payload
+        if not choice.feasible:
+            self._report_infeasible(
+                f"the first half of primitive {len(self.primitives) + 1} needs a peak force "
+                f"{choice.peak:.3g} for every (eps, rho) searched (down to rho = 0, eps = "
+                f"{choice.eps:.3g}): the correction of the measured error alone exceeds"
+            )
+        self._apply(u)
+
+    def _report_infeasible(self, what: str) -> None:
+        """Count the current primitive as infeasible (once); warn for the agent's first one."""
+        if self._infeasible_now:
+            return
+        self._infeasible_now = True
+        self.infeasible_primitives += 1
+        if self._warned:
+            return
+        self._warned = True
+        level, frame = 1, sys._getframe()
+        while frame.f_back is not None and frame.f_code.co_filename == __file__:
+            frame, level = frame.f_back, level + 1  # point at the caller of reset/act/predict
+        warnings.warn(
+            ForceBoundWarning(
+                f"SpeedControlAgent: {what} force_margin * max_force = {self.force_limit:.3g}; "
+                "its actions are clipped. This agent warns once: the infeasible primitives of "
+                "each episode are counted in episode_stats['infeasible_primitives']."
+            ),
+            stacklevel=level,
+        )
 
     def _measure(self, g: np.ndarray, xi: np.ndarray) -> None:
         try:
             start = time.perf_counter()
-            self._load(self._generator.send((g, xi)))
+            u = self._sample(self._generator.send((g, xi)))
+            if self.respect_bound and float(np.abs(u).max()) > self.force_limit:
+                self._report_infeasible(
+                    f"the second half of primitive {len(self.primitives) + 1} (the configuration "
+                    f"correction measured at its start) needs a peak force {np.abs(u).max():.3g} >"
+                )
+            self._apply(u)
             self._build_seconds[-1] += time.perf_counter() - start  # the second half's controls
         except StopIteration as stop:
             result: ChangeSpeedResult = stop.value
@@ -227,10 +381,14 @@ class SpeedControlAgent:
             self.g0 = result.g0_next
             self._start_primitive(g, xi)
 
-    def _load(self, segment: Segment) -> None:
+    def _sample(self, segment: Segment) -> np.ndarray:
+        """The segment's control at the instants the agent applies, ``(steps_per_half, m)``."""
         u = segment.control(self._tau)
         if self.sampling == "average":
             u = 0.5 * np.einsum("snm,n->sm", u.reshape(self.steps_per_half, 4, -1), _GAUSS_WEIGHTS)
+        return np.asarray(u)
+
+    def _apply(self, u: np.ndarray) -> None:
         peak = float(np.abs(u).max())
         self.peak_force = max(self.peak_force, peak)
         actions = u / self.max_force

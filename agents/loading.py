@@ -227,9 +227,10 @@ def locate_model(
         zoo = find_zoo_model(path, algo, env_id)
         if zoo is not None:
             return _zoo_files(*zoo)
+        where = f"{algo or '<algo>'}/{env_id or '<env>'}_<n>/"
         raise FileNotFoundError(
-            f"no model.zip in run directory {path} (a releq run), nor <env>.zip with <env>/ "
-            "(an rl_zoo3 run; for a zoo log folder give the env id)"
+            f"no model.zip in run directory {path} (a releq run), nor an rl_zoo3 run in it "
+            f"(<env>.zip with <env>/) or under it ({where})"
         )
     if not path.is_file():
         if path.suffix != ".zip" and path.with_suffix(".zip").is_file():

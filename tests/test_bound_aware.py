@@ -252,3 +252,18 @@ def test_fastest_mode_reaches_the_target_sooner_where_the_bound_allows():
         assert record["final_speed_error"] < 1e-3
         times[mode] = record["time_to_target"]
     assert times["fastest"] < 0.75 * times["fixed"], times
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_registered_id_under_a_tight_bound(env_id):
+    """Every registered id with its defaults and max_force at 30% of its default (the bound is
+    active): 0.2 -> 0.4 over 8 primitives stays within force_margin * max_force."""
+    default = SpeedControlAgent(gym.make(env_id)).max_force
+    env = gym.make(env_id, max_force=0.3 * default, duration=32 * math.pi)
+    agent = SpeedControlAgent(env)
+    actions, info = episode(env, agent, {"initial_speed": 0.2, "target_speed": 0.4})
+    assert agent.infeasible_primitives == 0 and agent.saturated_steps == 0
+    assert agent.peak_force <= agent.force_limit
+    assert np.abs(actions).max() <= agent.force_margin + 1e-6
+    assert 0.2 < info["speed"] < 0.4
+    assert any(p.rho < agent.rho_max for p in agent.primitives[:-1])  # the bound was active

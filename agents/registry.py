@@ -176,6 +176,36 @@ register(
                 "scripted agent: fixed rho (default: track the target)",
                 "--rho",
             ),
+            AgentOption(
+                "respect_bound",
+                bool,
+                True,
+                "scripted agent: ignore the force bound (the env clips)",
+                "--ignore-force-bound",
+                "store_false",
+            ),
+            AgentOption(
+                "force_margin",
+                float,
+                0.9,
+                "scripted agent: fraction of max_force a primitive's peak may use, in (0, 1]",
+                "--force-margin",
+            ),
+            AgentOption(
+                "mode",
+                str,
+                "fixed",
+                "scripted agent: 'fixed' or 'fastest' (per-primitive eps, rho: largest step "
+                "under the bound, eps <= --eps-max)",
+                "--scripted-mode",
+            ),
+            AgentOption(
+                "eps_max",
+                float,
+                0.3,
+                "scripted agent, --scripted-mode fastest: largest eps",
+                "--eps-max",
+            ),
         ),
         needs=_RELEQ_NEEDS,
     )

@@ -51,6 +51,20 @@ def test_options_describe_the_constructors() -> None:
     assert len(flags) == len(set(flags))
 
 
+def test_option_defaults_are_the_constructors_defaults() -> None:
+    import inspect
+
+    for entry in AGENTS.values():
+        if entry.name == "mpc":
+            pytest.importorskip("casadi")
+        parameters = inspect.signature(entry.load()).parameters
+        for option in entry.options:
+            assert option.name in parameters, (entry.name, option.name)
+            assert parameters[option.name].default == option.default, (entry.name, option.name)
+        for name in entry.fixed:
+            assert name in parameters, (entry.name, name)
+
+
 def test_importing_the_registry_loads_nothing_heavy() -> None:
     code = (
         "import sys, agents.registry; "

@@ -129,3 +129,17 @@ def test_standard_config_is_valid() -> None:
     assert {a.name for a in config.agents} == {"scripted", "mpc", "ppo", "zero"}
     assert all(4 <= len(p.sizes) <= 5 for p in config.perturbations)
     assert config.episodes == 10
+
+
+def test_fingerprint_names_the_runs_not_their_location() -> None:
+    import dataclasses
+
+    config = load_config("standard")
+    cells = [c for c in config.cells(Path(__file__).parents[1]) if c.agent.trained]
+    assert cells, "the standard config finds the committed PPO runs"
+    spec = cells[0]
+    moved = dataclasses.replace(spec, models=tuple(f"/elsewhere/ppo/{Path(m).parent.name}/"
+                                                  f"{Path(m).name}" for m in spec.models))  # fmt: skip
+    assert moved.fingerprint() == spec.fingerprint()
+    fewer = dataclasses.replace(spec, models=spec.models[:-1])
+    assert fewer.fingerprint() != spec.fingerprint()

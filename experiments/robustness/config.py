@@ -212,6 +212,12 @@ class AgentSpec:
         )
 
 
+def model_name(path: str | os.PathLike[str]) -> str:
+    """A trained run's name in fingerprints and tables: ``<env id>/<run folder>``."""
+    p = Path(path)
+    return f"{p.parent.name}/{p.name}"
+
+
 def _seed_key(name: str) -> tuple[int, str]:
     tail = name.removeprefix("seed_")
     return (int(tail), name) if tail.isdigit() else (1 << 30, name)
@@ -291,7 +297,8 @@ class CellSpec:
             "env_kwargs": [list(kv) for kv in self.env_kwargs],
             "episodes": self.episodes,
             "seed": self.seed,
-            "models": list(self.models),
+            # the runs by name (<id>/seed_k), so that a moved checkout keeps its finished cells
+            "models": [model_name(m) for m in self.models],
         }
         text = json.dumps(data, sort_keys=True, default=str)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]

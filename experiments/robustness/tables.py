@@ -225,9 +225,11 @@ def plot_id(config: RobustnessConfig, rows: Sequence[dict[str, Any]], env_id: st
             x = np.array([float(r["size"]) for r in mine])
             y = np.array([r["success"] for r in mine])
             err = np.array(
-                [[r["success"] - r["success_low"] for r in mine],
-                 [r["success_high"] - r["success"] for r in mine]]
-            )  # fmt: skip
+                [
+                    [r["success"] - r["success_low"] for r in mine],
+                    [r["success_high"] - r["success"] for r in mine],
+                ]
+            ).clip(min=0.0)  # fmt: skip (rounding: the Wilson bound may be 1 - 1e-16)
             ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=agent.label)
         if p.kind == "steps_per_period":
             ax.set_xscale("log", base=2)

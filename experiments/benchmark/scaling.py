@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import signal
 import statistics
 import subprocess
@@ -39,6 +40,7 @@ def _run(config: str, backend: str, jobs: int, root: Path) -> dict[str, Any]:
         sys.executable, "-m", "experiments.benchmark", "--config", config, "--out", str(out),
         "--jobs", str(jobs), "--backend", backend, "--no-progress",
     ]  # fmt: skip
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -48,11 +50,14 @@ def _run(config: str, backend: str, jobs: int, root: Path) -> dict[str, Any]:
         process.communicate(timeout=120)
         raise
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if process.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({process.returncode}): {stderr[-500:]}")
     sessions = json.loads((out / "sessions.json").read_text())
     return {
         "wall_seconds": wall,
+        "cpu_seconds": cpu,
         "session_seconds": float(sessions[-1]["seconds"]),
         "cells": int(sessions[-1]["runs_executed"]),
     }
@@ -102,6 +107,7 @@ def measure(configs: Sequence[str], repeats: int = 1, progress: bool = True) -> 
                     "cells": runs[0]["cells"],
                     "wall_seconds": statistics.median(r["wall_seconds"] for r in runs),
                     "session_seconds": statistics.median(r["session_seconds"] for r in runs),
+                    "cpu_seconds": statistics.median(r["cpu_seconds"] for r in runs),
                     "samples": [r["wall_seconds"] for r in runs],
                 }
                 for (backend, jobs), runs in samples.items()
@@ -144,22 +150,27 @@ def to_markdown(results: dict[str, Any]) -> str:
         lines += [
             f"## `{config}` ({cells} cells)",
             "",
-            "| backend | workers | wall s | in-session s | speed-up vs local x1 | ray / local |",
-            "|---|---|---|---|---|---|",
+            "| backend | workers | wall s | in-session s | CPU s | CPUs busy | speed-up vs local x1 "
+            "| ray / local |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for row in rows:
             local = _row(rows, "local", row["workers"])["wall_seconds"]
             ratio = f"{row['wall_seconds'] / local:.2f}" if row["backend"] == "ray" else "-"
             lines.append(
                 f"| {row['backend']} | {row['workers']} | {row['wall_seconds']:.1f} | "
-                f"{row['session_seconds']:.1f} | {base / row['wall_seconds']:.2f} | {ratio} |"
+                f"{row['session_seconds']:.1f} | {row['cpu_seconds']:.1f} | "
+                f"{row['cpu_seconds'] / row['wall_seconds']:.2f} | "
+                f"{base / row['wall_seconds']:.2f} | {ratio} |"
             )
         overhead = (_row(rows, "ray", 1)["wall_seconds"] - base) / cells
         net = (_row(rows, "ray", 1)["wall_seconds"] - base - start_stop) / cells
+        cpu = (_row(rows, "ray", 1)["cpu_seconds"] - _row(rows, "local", 1)["cpu_seconds"]) / cells
         lines += [
             "",
-            f"Ray overhead per cell at 1 worker: {overhead:.2f} s; without the instance's start "
-            f"and stop: {net:.2f} s.",
+            f"Ray overhead per cell at 1 worker: {overhead:.2f} s of wall time; without the "
+            f"instance's start and stop: {net:.2f} s; in CPU time (start and stop included): "
+            f"{cpu:.2f} s.",
             "",
         ]
     return "\n".join(lines)

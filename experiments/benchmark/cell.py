@@ -38,6 +38,7 @@ def execute_run(spec: RunSpec, out: str | os.PathLike[str], threads: int = 1) ->
     Returns:
         The path of ``evaluation.json``.
     """
+    cpu_start = time.process_time()
     out = Path(out)
     directory = spec.directory(out)
     directory.mkdir(parents=True, exist_ok=True)
@@ -90,6 +91,7 @@ def execute_run(spec: RunSpec, out: str | os.PathLike[str], threads: int = 1) ->
         "eval_seed": spec.eval_seed,
         "env_kwargs": dict(spec.env_kwargs),
         "eval_seconds": time.perf_counter() - start,
+        "cpu_seconds": time.process_time() - cpu_start,  # this process, training included
         **train_info,
         "agent_info": dict(getattr(evaluation, "agent_info", None) or {}),
         "episodes": evaluation.episodes,

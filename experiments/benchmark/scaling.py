@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import signal
 import statistics
 import subprocess
@@ -40,7 +39,6 @@ def _run(config: str, backend: str, jobs: int, root: Path) -> dict[str, Any]:
         sys.executable, "-m", "experiments.benchmark", "--config", config, "--out", str(out),
         "--jobs", str(jobs), "--backend", backend, "--no-progress",
     ]  # fmt: skip
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -50,8 +48,10 @@ def _run(config: str, backend: str, jobs: int, root: Path) -> dict[str, Any]:
         process.communicate(timeout=120)
         raise
     wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    cpu = sum(
+        float(json.loads(file.read_text()).get("cpu_seconds", 0.0))
+        for file in (out / "runs").rglob("evaluation.json")
+    )
     if process.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed ({process.returncode}): {stderr[-500:]}")
     sessions = json.loads((out / "sessions.json").read_text())
@@ -150,7 +150,8 @@ def to_markdown(results: dict[str, Any]) -> str:
         lines += [
             f"## `{config}` ({cells} cells)",
             "",
-            "| backend | workers | wall s | in-session s | CPU s | CPUs busy | speed-up vs local x1 "
+            "| backend | workers | wall s | in-session s | cell CPU s | CPUs busy | "
+            "speed-up vs local x1 "
             "| ray / local |",
             "|---|---|---|---|---|---|---|---|",
         ]
@@ -160,17 +161,15 @@ def to_markdown(results: dict[str, Any]) -> str:
             lines.append(
                 f"| {row['backend']} | {row['workers']} | {row['wall_seconds']:.1f} | "
                 f"{row['session_seconds']:.1f} | {row['cpu_seconds']:.1f} | "
-                f"{row['cpu_seconds'] / row['wall_seconds']:.2f} | "
+                f"{row['cpu_seconds'] / row['session_seconds']:.2f} | "
                 f"{base / row['wall_seconds']:.2f} | {ratio} |"
             )
         overhead = (_row(rows, "ray", 1)["wall_seconds"] - base) / cells
         net = (_row(rows, "ray", 1)["wall_seconds"] - base - start_stop) / cells
-        cpu = (_row(rows, "ray", 1)["cpu_seconds"] - _row(rows, "local", 1)["cpu_seconds"]) / cells
         lines += [
             "",
             f"Ray overhead per cell at 1 worker: {overhead:.2f} s of wall time; without the "
-            f"instance's start and stop: {net:.2f} s; in CPU time (start and stop included): "
-            f"{cpu:.2f} s.",
+            f"instance's start and stop: {net:.2f} s.",
             "",
         ]
     return "\n".join(lines)

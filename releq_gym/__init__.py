@@ -1,6 +1,7 @@
 """releq_gym: underactuated mechanical systems on Lie groups as Gymnasium environments.
 
-Importing the package registers ``ReleqPlanarBody-v0`` and ``ReleqSatellite-v0`` (entry points are
+Importing the package registers ``ReleqPlanarBody-v0``, ``ReleqSatellite-v0`` and
+``ReleqUnderwaterVehicle-v0`` (entry points are
 strings, so the environments and their compiled kernels load only when first made, or when
 ``releq_gym.envs`` is first accessed). :func:`env_ids` lists the registered ids.
 
@@ -26,15 +27,26 @@ DEFAULT_EPISODE_STEPS = 2048
 MAX_EPISODE_STEPS = DEFAULT_EPISODE_STEPS
 #: Reward thresholds: the scripted speed_control agent's mean return at the defaults (eps = 0.1,
 #: rho_max = 2, midpoint sampling) over the 50 test episodes with reset seeds 10000-10049, rounded
-#: down (planar -18.85, satellite -20.19; the zero agent scores -146.2 on both). Measured with
+#: down (planar -18.85, satellite -20.19, underwater vehicle -20.04; the zero agent scores
+#: -146.2 on each). Measured with
 #: ``releq evaluate --agent scripted --env ID --episodes 50 --seed 0`` (and ``--agent zero``).
-REWARD_THRESHOLDS = {"ReleqPlanarBody-v0": -19.0, "ReleqSatellite-v0": -21.0}
+REWARD_THRESHOLDS = {
+    "ReleqPlanarBody-v0": -19.0,
+    "ReleqSatellite-v0": -21.0,
+    "ReleqUnderwaterVehicle-v0": -21.0,
+}
 
 _ENTRY_POINT_PREFIX = "releq_gym."
 
 for _id, _creator, _module, _vector in (
     ("ReleqPlanarBody-v0", "make_planar_body", "planar_body", "PlanarBodyVectorEnv"),
     ("ReleqSatellite-v0", "make_satellite", "satellite", "SatelliteVectorEnv"),
+    (
+        "ReleqUnderwaterVehicle-v0",
+        "make_underwater_vehicle",
+        "underwater_vehicle",
+        "UnderwaterVehicleVectorEnv",
+    ),
 ):
     if _id not in _registry:
         _register(
@@ -48,7 +60,8 @@ for _id, _creator, _module, _vector in (
 
 def env_ids() -> tuple[str, ...]:
     """The registered releq_gym ids (entry point in ``releq_gym.``), sorted, from Gymnasium's
-    registry: the one list of ids (``("ReleqPlanarBody-v0", "ReleqSatellite-v0")`` today)."""
+    registry: the one list of ids (``ReleqPlanarBody-v0``, ``ReleqSatellite-v0``,
+    ``ReleqUnderwaterVehicle-v0`` today)."""
     return tuple(
         sorted(
             env_id

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import releq_gym
-from releq_gym.envs import PlanarBodyEnv, SatelliteEnv, episode_steps
+from releq_gym.envs import PlanarBodyEnv, ReleqEnv, episode_steps
 
 IDS = list(releq_gym.env_ids())
 INFO_KEYS = {
@@ -47,13 +47,15 @@ def test_registration_spec(env_id):
     assert spec.vector_entry_point is not None
     env = gym.make(env_id)
     assert env.spec.max_episode_steps == 2048 == episode_steps() == releq_gym.DEFAULT_EPISODE_STEPS
-    assert isinstance(env.unwrapped, (PlanarBodyEnv, SatelliteEnv))
+    assert isinstance(env.unwrapped, ReleqEnv)
     assert env.unwrapped.max_episode_steps == 2048
-    assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (8,)
+    n, m = env.unwrapped.system.n, env.unwrapped.system.m
+    assert m == n - 1
+    assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (2 * n + 2,)
     assert np.all(np.isfinite(env.observation_space.low)) and np.all(
         np.isfinite(env.observation_space.high)
     )
-    assert env.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    assert env.action_space == gym.spaces.Box(-1.0, 1.0, (m,), np.float32)
     assert releq_gym.__version__
 
 
@@ -74,7 +76,7 @@ def test_time_limit_agrees_with_registered_max_episode_steps(env_id):
     """The env's own truncation (round(duration/dt)) fires at the same step as make's TimeLimit."""
     env = gym.make(env_id, max_force=1e-9)  # keeps the state on the equilibrium (no divergence)
     env.reset(seed=0)
-    zero = np.zeros(2, np.float32)
+    zero = np.zeros(env.unwrapped.system.m, np.float32)
     for k in range(1, 2049):
         _, _, terminated, truncated, info = env.step(zero)
         assert not terminated
@@ -117,8 +119,12 @@ def test_info_keys_and_attributes(env_id):
     assert INFO_KEYS <= set(info)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     assert INFO_KEYS <= set(info)
-    assert info["g"].shape == (3, 3) and info["g_ref"].shape == (3, 3) and info["xi"].shape == (3,)
-    assert info["force"].shape == (2,) and info["pose_error"].shape == (2,)
+    s = env.unwrapped.system
+    k = s.group.matrix_dim
+    assert (
+        info["g"].shape == (k, k) and info["g_ref"].shape == (k, k) and info["xi"].shape == (s.n,)
+    )
+    assert info["force"].shape == (s.m,) and info["pose_error"].shape == (s.n - 1,)
     assert (
         isinstance(reward, float) and isinstance(terminated, bool) and isinstance(truncated, bool)
     )
@@ -202,19 +208,25 @@ def test_pose_errors():
 def test_non_finite_action_raises_and_leaves_state(env_id):
     env = gym.make(env_id).unwrapped
     env.reset(seed=0)
+    m = env.system.m
+    rest = [0.0] * (m - 2)
     before = env.controller_state()
-    for bad in ([np.nan, 0.0], [0.0, np.inf], np.array([-np.inf, 1.0], np.float32)):
+    for bad in (
+        [np.nan, 0.0, *rest],
+        [0.0, np.inf, *rest],
+        np.array([-np.inf, 1.0, *rest], np.float32),
+    ):
         with pytest.raises(ValueError, match="finite"):
             env.step(bad)
     after = env.controller_state()
     np.testing.assert_array_equal(before["g"], after["g"])
     with pytest.raises(ValueError, match="shape"):
-        env.step(np.zeros(3))
+        env.step(np.zeros(m + 1))
     with pytest.raises(ValueError):
         env.step("left")
     # out-of-range actions are clipped
-    _, _, _, _, info = env.step(np.array([5.0, -7.0]))
-    np.testing.assert_allclose(info["force"], [env.max_force, -env.max_force])
+    _, _, _, _, info = env.step(np.array([5.0, -7.0, *rest]))
+    np.testing.assert_allclose(info["force"], [env.max_force, -env.max_force, *rest])
     assert math.isclose(info["cost_force"], 2.0)
 
 
@@ -316,7 +328,8 @@ def test_perturbation():
 @pytest.mark.parametrize("env_id", IDS)
 def test_pickle_and_determinism(env_id):
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1.2, 1.2, size=(300, 2)).astype(np.float32)
+    m = gym.spec(env_id).make().unwrapped.system.m
+    actions = rng.uniform(-1.2, 1.2, size=(300, m)).astype(np.float32)
 
     def rollout(env, seed):
         obs, _ = env.reset(seed=seed)
@@ -395,7 +408,7 @@ def test_kernel_pose_error_equals_the_numpy_reference(env_id):
     rng = np.random.default_rng(0)
     checked = 0
     for seed in range(20):
-        _, info = env.reset(seed=seed, options={"g": G.exp(rng.uniform(-2, 2, 3))})
+        _, info = env.reset(seed=seed, options={"g": G.exp(rng.uniform(-2, 2, G.dim))})
         for _ in range(30):
             h = relative_pose(G, info["g_ref"], info["g"])
             expected = pose_error(G, xi_re, h)
@@ -404,12 +417,16 @@ def test_kernel_pose_error_equals_the_numpy_reference(env_id):
             if np.linalg.norm(e) < 0.1:  # the surrogate has the same second-order term
                 assert pose_cost(G, xi_re, h) == pytest.approx(e @ e, rel=0.02, abs=1e-12)
             checked += 1
-            _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2))
+            _, _, terminated, truncated, info = env.step(rng.uniform(-1, 1, env.system.m))
             if terminated or truncated:
                 break
     assert checked > 200
+    # a relative equilibrium with a rotational part on SE(2)/SE(3) (circular or helical glide) has
+    # no axis frame; on SO(3) every xi_re has one (tests/test_envs_generic.py)
+    from releq_gym.lie import SE2
+
     with pytest.raises(NotImplementedError, match="xi_re"):
-        pose_error(G, [1.0, 0.0, 0.0], np.eye(3))
+        pose_error(SE2, [1.0, 0.0, 0.0], np.eye(3))
 
 
 def test_info_builders_follow_the_table():
@@ -455,15 +472,16 @@ def test_set_parameters_simulates_another_system_from_the_next_reset(env_id):
     env = gym.make(env_id).unwrapped
     nominal = env.system
     other = {"mass": 2.0, "arm": 0.5} if "Planar" in env_id else {"inertia": (1.5, 2.5, 4.0)}
+    m = env.system.m
     env.reset(seed=0)
     env.set_parameters(**other)
-    _, info = env.step(np.zeros(2, np.float32))[3:]  # the running episode is unchanged
+    _, info = env.step(np.zeros(m, np.float32))[3:]  # the running episode is unchanged
     assert "parameters" not in info
     _, info = env.reset(seed=0)
     assert env.system is nominal  # what a model-based agent knows
     assert {k: info["parameters"][k] for k in other} == other
     g, xi = info["g"], info["xi"]
-    a = np.array([0.7, -0.4], np.float32)
+    a = np.array([0.7, -0.4, 0.2, -0.1, 0.3][:m], np.float32)
     info = env.step(a)[4]
     true = env.config.system
     assert true is not nominal and np.allclose(
@@ -479,5 +497,11 @@ def test_set_parameters_simulates_another_system_from_the_next_reset(env_id):
         env.set_parameters(mas=1.0)
     with pytest.raises(ValueError, match="inertia|mass"):
         env.set_parameters(
-            **({"mass": 1e30} if "Planar" in env_id else {"inertia": (1.0, 1.0, 2.0)})
+            **(
+                {"mass": 1e30}
+                if "Planar" in env_id
+                else {"inertia": (1.0, 1.0, 2.0)}
+                if "Satellite" in env_id
+                else {"inertia": (1.0, -1.0, 2.0)}
+            )
         )

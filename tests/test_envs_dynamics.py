@@ -14,6 +14,10 @@ from releq_gym.envs import ACCURATE_SUBSTEPS
 
 IDS = list(releq_gym.env_ids())
 
+#: inputs m and dimension n of each id's system (the tests take their shapes from the system)
+M = {env_id: gym.make(env_id).unwrapped.system.m for env_id in IDS}
+DIM = {env_id: gym.make(env_id).unwrapped.system.n for env_id in IDS}
+
 
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("substeps, tol", [(2, 1e-4), (ACCURATE_SUBSTEPS, 1e-6)])
@@ -23,9 +27,9 @@ def test_zero_force_invariants_over_1e4_steps(env_id, substeps, tol):
     env = gym.make(env_id, substeps=substeps, duration=steps * dt, max_episode_steps=-1).unwrapped
     system = env.system
     rng = np.random.default_rng(11)
-    zero = np.zeros(2, np.float32)
+    zero = np.zeros(M[env_id], np.float32)
     for _ in range(2):  # two generic states with |xi| = 1
-        xi0 = rng.normal(size=3)
+        xi0 = rng.normal(size=DIM[env_id])
         xi0 /= np.linalg.norm(xi0)
         _, info = env.reset(seed=0, options={"xi": xi0})
         g0 = info["g"]
@@ -37,7 +41,8 @@ def test_zero_force_invariants_over_1e4_steps(env_id, substeps, tol):
         p0, p = system.spatial_momentum(g0, xi0), system.spatial_momentum(info["g"], info["xi"])
         assert abs(E - E0) / E0 < tol, (E, E0)
         assert np.linalg.norm(p - p0) / np.linalg.norm(p0) < tol
-        R = info["g"][:2, :2] if "Planar" in env_id else info["g"]
+        k = system.group.rotation_dim
+        R = info["g"][:k, :k]
         assert np.abs(R.T @ R - np.eye(len(R))).max() < 1e-12
 
 
@@ -52,9 +57,9 @@ def test_long_random_rollouts_stay_in_the_observation_space(env_id, kw):
     ended = 0
     for k in range(2100):
         a = (
-            rng.choice([-1.5, -1.0, 0.0, 1.0, 1.5], size=(n, 2))
+            rng.choice([-1.5, -1.0, 0.0, 1.0, 1.5], size=(n, M[env_id]))
             if k % 2
-            else rng.uniform(-1, 1, (n, 2))
+            else rng.uniform(-1, 1, (n, M[env_id]))
         )
         obs, rew, te, tr, info = vec.step(a)
         assert obs.dtype == np.float32
@@ -99,7 +104,7 @@ def test_returns_do_not_depend_on_steps_per_period(env_id):
         env.reset(seed=0)
         total, done = 0.0, False
         while not done:
-            _, r, te, tr, _ = env.step(np.zeros(2, np.float32))
+            _, r, te, tr, _ = env.step(np.zeros(M[env_id], np.float32))
             total += r
             done = te or tr
         returns.append(total)
@@ -114,7 +119,7 @@ def test_relative_equilibrium_is_a_fixed_point_of_the_task():
         env = gym.make(env_id, initial_speed=0.3, target_speed=0.3)
         env.reset(seed=0)
         for _ in range(500):
-            obs, r, *_, info = env.step(np.zeros(2, np.float32))
+            obs, r, *_, info = env.step(np.zeros(M[env_id], np.float32))
         assert abs(r) < 1e-20 and info["cost_pose"] < 1e-20
         assert abs(info["speed"] - 0.3) < 1e-14
 
@@ -129,7 +134,7 @@ def test_env_step_is_the_reference_integrator(env_id):
     g, xi = info["g"], info["xi"]
     rng = np.random.default_rng(5)
     for _ in range(40):
-        a = rng.uniform(-1.3, 1.3, size=2).astype(np.float32)
+        a = rng.uniform(-1.3, 1.3, size=M[env_id]).astype(np.float32)
         _, _, _, _, info = env.step(a)
         u = env.max_force * np.clip(a.astype(float), -1.0, 1.0)
         g, xi = rkmk4_step(env.system, g, xi, u, env.dt, env.substeps)
@@ -139,7 +144,9 @@ def test_env_step_is_the_reference_integrator(env_id):
 
 
 # ------------------------------------------------------------------- termination charge
-SPIN_OUT = np.array([1.0, 0.0], np.float32)  # full force on u1 leaves the box on both bodies
+def SPIN_OUT(env_id: str) -> np.ndarray:
+    """Full force on u1 (leaves the box on every registered body)."""
+    return np.eye(M[env_id], dtype=np.float32)[0]
 
 
 def _spin_out(env_id: str, seed: int) -> tuple[float, int, dict]:
@@ -147,7 +154,7 @@ def _spin_out(env_id: str, seed: int) -> tuple[float, int, dict]:
     env.reset(seed=seed)
     total, steps = 0.0, 0
     while True:
-        _, reward, terminated, truncated, info = env.step(SPIN_OUT)
+        _, reward, terminated, truncated, info = env.step(SPIN_OUT(env_id))
         total += float(reward)
         steps += 1
         if terminated or truncated:
@@ -178,7 +185,7 @@ def test_spinning_out_of_the_box_never_beats_doing_nothing(env_id: str, seed: in
     spin, _steps, _ = _spin_out(env_id, seed)
     env = gym.make(env_id)
     env.reset(seed=seed)
-    zero = np.zeros(2, np.float32)
+    zero = np.zeros(M[env_id], np.float32)
     total = 0.0
     for _ in range(2048):
         _, reward, terminated, truncated, info = env.step(zero)
@@ -194,7 +201,7 @@ def test_termination_charge_is_the_same_in_the_vector_env(env_id: str) -> None:
     _total, steps, last = _spin_out(env_id, 7)
     venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
     venv.reset(seed=7)
-    action = np.tile(SPIN_OUT, (2, 1))
+    action = np.tile(SPIN_OUT(env_id), (2, 1))
     for _ in range(steps):
         _, rewards, terminated, _, infos = venv.step(action)
     assert terminated[0]

@@ -14,14 +14,18 @@ from gymnasium.vector import AutoresetMode
 import releq_gym
 
 IDS = list(releq_gym.env_ids())
+
+#: inputs m and dimension n of each id's system (the tests take their shapes from the system)
+M = {env_id: gym.make(env_id).unwrapped.system.m for env_id in IDS}
+DIM = {env_id: gym.make(env_id).unwrapped.system.n for env_id in IDS}
 # short episodes, a low divergence bound and strong forces: both truncations and terminations
 KW = {"duration": 25 * 2 * math.pi / 64, "xi_limit": 1.0, "max_force": 3.0, "perturbation": 0.05}
 N = 6
 STEPS = 120
 
 
-def _actions(seed: int, steps: int = STEPS, n: int = N) -> np.ndarray:
-    a = np.random.default_rng(seed).uniform(-1.3, 1.3, size=(steps, n, 2))
+def _actions(seed: int, steps: int = STEPS, n: int = N, m: int = 2) -> np.ndarray:
+    a = np.random.default_rng(seed).uniform(-1.3, 1.3, size=(steps, n, m))
     return a.astype(np.float32)
 
 
@@ -47,7 +51,7 @@ def _single_next_step(env_id, seed, actions, kw):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_vector_equals_single_and_sync_across_autoresets(env_id):
-    actions = _actions(1)
+    actions = _actions(1, m=M[env_id])
     obs0, single = _single_next_step(env_id, 100, actions, KW)
     vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **KW)
     sync = gym.make_vec(env_id, num_envs=N, vectorization_mode="sync", **KW)
@@ -82,13 +86,15 @@ def test_observations_in_space_and_batched_info(env_id):
     vec = gym.make_vec(env_id, num_envs=16, vectorization_mode="vector_entry_point", **KW)
     obs, info = vec.reset(seed=0)
     space = vec.single_observation_space
-    assert vec.observation_space.shape == (16, 8) and vec.action_space.shape == (16, 2)
+    n, m = DIM[env_id], M[env_id]
+    k = vec.unwrapped.system.group.matrix_dim
+    assert vec.observation_space.shape == (16, 2 * n + 2) and vec.action_space.shape == (16, m)
     for _ in range(200):
         obs, rew, te, tr, info = vec.step(vec.action_space.sample())
         assert obs.dtype == np.float32 and rew.dtype == np.float64
         assert te.dtype == np.bool_ and tr.dtype == np.bool_
         assert all(space.contains(o) for o in obs)
-        assert info["g"].shape == (16, 3, 3) and info["force"].shape == (16, 2)
+        assert info["g"].shape == (16, k, k) and info["force"].shape == (16, m)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -97,7 +103,7 @@ def test_reset_mask(env_id):
     sync = gym.make_vec(env_id, num_envs=4, vectorization_mode="sync", **KW)
     vec.reset(seed=7)
     sync.reset(seed=7)
-    a = _actions(3, steps=5, n=4)
+    a = _actions(3, steps=5, n=4, m=M[env_id])
     for x in a[:3]:
         vec.step(x)
         sync.step(x)

@@ -21,7 +21,7 @@ CALM = {"max_force": 1e-9}  # stays on the equilibrium: no termination
 
 def _length(env, cap=100_000) -> int:
     env.reset(seed=0)
-    zero = np.zeros(2, np.float32)
+    zero = np.zeros(env.action_space.shape, np.float32)
     for k in range(1, cap + 1):
         _, _, terminated, truncated, _ = env.step(zero)
         assert not terminated
@@ -32,7 +32,7 @@ def _length(env, cap=100_000) -> int:
 
 def _vector_length(venv, cap=100_000) -> int:
     venv.reset(seed=0)
-    zero = np.zeros((venv.num_envs, 2), np.float32)
+    zero = np.zeros(venv.action_space.shape, np.float32)
     for k in range(1, cap + 1):
         _, _, terminated, truncated, _ = venv.step(zero)
         assert not terminated.any()
@@ -43,7 +43,7 @@ def _vector_length(venv, cap=100_000) -> int:
 
 
 def test_env_ids_come_from_the_registry():
-    assert IDS == ["ReleqPlanarBody-v0", "ReleqSatellite-v0"]
+    assert IDS == ["ReleqPlanarBody-v0", "ReleqSatellite-v0", "ReleqUnderwaterVehicle-v0"]
     for env_id in IDS:
         assert gym.spec(env_id).entry_point.startswith("releq_gym.")
 
@@ -99,7 +99,9 @@ def test_termination_charge_uses_the_limit(env_id):
         env.reset(seed=0)
         k, terminated = 0, False
         while not terminated and k < steps:
-            _, _, terminated, _, info = env.step(np.array([1.0, 0.0], np.float32))
+            _, _, terminated, _, info = env.step(
+                np.eye(env.action_space.shape[0], dtype=np.float32)[0]
+            )
             k += 1
         assert terminated
         w = env.unwrapped.reward_weights
@@ -119,7 +121,7 @@ def test_time_aware_observation_sees_the_true_length(env_id):
         env = TimeAwareObservation(gym.make(env_id, **kwargs), normalize_time=True)
         assert env.max_timesteps == steps
         obs, _ = env.reset(seed=0)
-        obs, *_ = env.step(np.zeros(2, np.float32))
+        obs, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
         assert obs[-1] == pytest.approx(1 / steps)
 
 

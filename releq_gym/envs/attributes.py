@@ -8,7 +8,6 @@ from gymnasium.envs.registration import EnvSpec
 
 from ..mechanics import MechanicalSystem
 from .config import TaskConfig
-from .layout import OBSERVATION_LAYOUT
 
 
 class TaskAttributes:
@@ -83,7 +82,7 @@ class TaskAttributes:
     @property
     def observation_layout(self) -> dict[str, slice]:
         """Where ``xi``, ``target``, ``phase`` and ``pose`` sit in an observation (a copy)."""
-        return dict(OBSERVATION_LAYOUT)
+        return self._config.layout.observation_layout
 
     @property
     def config(self) -> TaskConfig:

@@ -25,9 +25,6 @@ from gymnasium import spaces
 from ..mechanics import MechanicalSystem
 from .attributes import TaskAttributes
 from .config import TaskConfig
-from .info import row_info
-from .layout import COL_REWARD, COL_TERMINATED, COL_TRUNCATED, OBS_DIM, STATE_WIDTH
-from .task_kernels import task_reset, task_step
 
 #: Video playback speed: simulated time units per second of video (``render_fps = SPEED / dt``).
 PLAYBACK_SPEED = 1.0
@@ -76,11 +73,14 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         low, high = self._config.observation_bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (system.m,), dtype=np.float32)
-        self._state = np.zeros((1, STATE_WIDTH))
-        self._state[0, 0:9] = np.eye(3).ravel()
-        self._state[0, 12:21] = np.eye(3).ravel()
-        self._obs = np.zeros((1, OBS_DIM), dtype=np.float32)
+        lay = self._config.layout
+        self._state = np.zeros((1, lay.state_width))
+        self._state[0, lay.col_g : lay.col_step] = self._config.identity_state
+        self._obs = np.zeros((1, lay.obs_dim), dtype=np.float32)
         self._action = np.zeros((1, system.m))
+        self._col_reward = lay.col_reward
+        self._col_terminated = lay.col_terminated
+        self._col_truncated = lay.col_truncated
         self._active = np.ones(1, dtype=np.bool_)
         self._info: dict[str, Any] | None = None
         self._done = False
@@ -136,7 +136,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         """
         if self._info is None:
             raise RuntimeError("call reset() before controller_state()")
-        info = row_info(self._state[0], self._config.dt)[0]
+        info = self._config.row_info(self._state[0], self._config.dt)[0]
         if self._parameters is not None:
             info["parameters"] = dict(self._parameters)
         return info
@@ -152,8 +152,8 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         parsed = c.reset_options(options)  # raises before seeding or drawing
         super().reset(seed=seed)
         c.sample_reset(self.np_random, parsed, self._state[0])
-        task_reset(c.code, c.params, self._state, self._obs, self._active)
-        info, _ = row_info(self._state[0], c.dt)
+        c.task_reset(c.code, c.params, self._state, self._obs, self._active)
+        info, _ = c.row_info(self._state[0], c.dt)
         if self._parameters is not None:
             info["parameters"] = dict(self._parameters)
         self._info = info
@@ -177,22 +177,22 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         buffer[0] = action
         c = self._config
         if (
-            task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active)
+            c.task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active)
             >= 0
         ):
             raise ValueError(f"action must be finite, got {action!r}")
-        info, v = row_info(self._state[0], c.dt)
+        info, v = c.row_info(self._state[0], c.dt)
         if self._parameters is not None:
             info["parameters"] = dict(self._parameters)
         self._info = info
-        terminated = v[COL_TERMINATED] != 0.0
-        truncated = v[COL_TRUNCATED] != 0.0
+        terminated = v[self._col_terminated] != 0.0
+        truncated = v[self._col_truncated] != 0.0
         self._done = terminated or truncated
         if self._renderer is not None:
             self._renderer.record(info["g"])
             if self.render_mode == "human":
                 self.render()
-        return self._obs[0].copy(), v[COL_REWARD], terminated, truncated, info
+        return self._obs[0].copy(), v[self._col_reward], terminated, truncated, info
 
     def _coerce_action(self, action: Any) -> np.ndarray:
         try:
@@ -205,7 +205,12 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
 
     # ------------------------------------------------------------------ rendering
     def _make_renderer(self) -> Any:
-        raise NotImplementedError
+        """The group's renderer (:data:`releq_gym.envs.rendering.RENDERERS`); the registered
+        environments override it with their own drawing sizes."""
+        from .rendering import RENDERERS
+
+        assert self.render_mode is not None  # a renderer is made only when rendering
+        return RENDERERS[self._config.code](self.render_mode, self.metadata["render_fps"])
 
     def _render_reset(self, info: dict[str, Any]) -> None:
         if self._renderer is None:
@@ -221,7 +226,11 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
                 'render_mode="rgb_array")'
             )
             return None
-        info = self._info if self._info is not None else row_info(self._state[0], self.dt)[0]
+        info = (
+            self._info
+            if self._info is not None
+            else self._config.row_info(self._state[0], self.dt)[0]
+        )
         if self._renderer is None:
             self._render_reset(info)
         return self._renderer.render(info["g"], info["g_ref"], info["t"])

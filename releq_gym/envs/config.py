@@ -8,11 +8,18 @@ Limits (rejected with a ``ValueError`` that names the argument and says why):
 
 * ``steps_per_period`` in ``[1, 10**6]``, ``substeps`` in ``[1, 1000]``.
 * Integrator resolution: one RKMK4 substep ``h = dt / substeps`` times the largest velocity the
-  state can reach within a control step, ``sqrt(3) xi_limit`` (the box) plus one step of full force
+  state can reach within a control step, ``sqrt(3) xi_limit`` (the box; on SE(3) the largest ``|omega|``) plus one step of full force
   ``dt max_force |B|_2``, must not exceed :data:`MAX_SUBSTEP_ANGLE` = 1 (radian-like units): the
   step is then resolved by a fourth-order method. At the defaults it is 0.43 (planar body) and 0.43
   (satellite). An absurd ``max_force`` (``1e308``) or a coarse ``steps_per_period`` fails here.
-* Conditioning: ``cond(I)`` and ``cond([b_1 b_2 xi_re])`` at most :data:`MAX_CONDITION` = 1e12:
+* The system: a :class:`~releq_gym.mechanics.MechanicalSystem` on SO(3), SE(2) or SE(3) meeting
+  the standing assumption and Assumptions 1-5 (``m = n - 1``); a failure raises the
+  ``ValueError`` of ``system.require`` naming the assumption. An ``xi_re`` off the coordinate axis
+  of the pose-error formulas (:mod:`releq_gym.mechanics.pose`) is brought onto it by a change of
+  body frame: the task simulates ``system.in_body_frame(frame)`` (``TaskConfig.system``; the
+  rotation ``frame`` from :func:`~releq_gym.mechanics.pose.axis_frame`, ``None`` if not needed),
+  so observations, ``info`` and ``env.system`` are in that frame.
+* Conditioning: ``cond(I)`` and ``cond([b_1 ... b_m xi_re])`` at most :data:`MAX_CONDITION` = 1e12:
   the integrator works with momenta ``I xi`` and the speed is read through the inverse basis; past
   that, double precision keeps no correct digit (``mass=1e30`` gives NaN on the first step).
 * Episode length: ``round(duration / dt)`` (or ``max_episode_steps``) at most
@@ -32,7 +39,9 @@ from typing import Any
 import numpy as np
 
 from ..mechanics import MechanicalSystem
-from ..mechanics.kernels import kernel_arrays
+from ..mechanics.assumptions import DESCRIPTIONS
+from ..mechanics.kernels import SE3_CODE, kernel_arrays
+from ..mechanics.pose import axis_frame
 from ..validation import (
     ArgumentTypeError,
     finite,
@@ -42,23 +51,10 @@ from ..validation import (
     positive,
     positive_int,
 )
-from .layout import (
-    COL_G,
-    COL_G_REF,
-    COL_TARGET,
-    COL_XI,
-    P_DT,
-    P_FORCES,
-    P_MAX_FORCE,
-    P_MAX_STEPS,
-    P_POSE_LIMIT,
-    P_SPEED_ROW,
-    P_SUBSTEPS,
-    P_WEIGHTS,
-    P_XI_LIMIT,
-    P_XI_RE,
-    PARAM_WIDTH,
-)
+from .info import make_row_info
+from .layout import LAYOUT_3, TaskLayout, task_layout
+from .task_kernels import task_reset, task_step
+from .task_kernels_se3 import task_reset_se3, task_step_se3
 
 __all__ = [
     "ACCURATE_SUBSTEPS",
@@ -176,7 +172,7 @@ class TaskConfig:
     perturbation: float = 0.0
     reward_weights: Any = None
     xi_limit: float = DEFAULT_XI_LIMIT
-    pose_limit: tuple[float, float] = (math.pi, math.pi)
+    pose_limit: Any = None
     max_episode_steps: int | None = None
     parameters: str = "the system's parameters"
     # derived
@@ -187,16 +183,24 @@ class TaskConfig:
     Iinv: np.ndarray = field(init=False, repr=False)
     params: np.ndarray = field(init=False, repr=False)
     default_options: ResetOptions = field(init=False, repr=False)
+    layout: TaskLayout = field(init=False, repr=False)
+    frame: np.ndarray | None = field(init=False, repr=False)
+    task_step: Any = field(init=False, repr=False)
+    task_reset: Any = field(init=False, repr=False)
+    row_info: Any = field(init=False, repr=False)
+    identity_state: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         s = self.system
-        if s.m != 2 or s.n != 3:
-            raise ValueError(
-                f"the task needs n = 3 and m = 2 (Assumption 5), got n = {s.n}, m = {s.m}"
+        if not isinstance(s, MechanicalSystem):
+            raise ArgumentTypeError(
+                f"system must be a releq_gym.mechanics.MechanicalSystem, got {s!r}"
             )
-        if not np.array_equal(s.xi_re, [0.0, 0.0, 1.0]):
-            raise ValueError(f"the task's pose error assumes xi_re = e3, got {s.xi_re.tolist()}")
-        s.require("standing", "assumption_5")
+        kernel_arrays(s)  # the group is one the kernels support (ValueError naming it)
+        self._require("standing", "assumption_5")
+        self.frame = axis_frame(s.group, s.xi_re)
+        if self.frame is not None:
+            s = self.system = s.in_body_frame(self.frame, name=s.name)
         self.steps_per_period = positive_int(
             "steps_per_period", self.steps_per_period, MAX_STEPS_PER_PERIOD
         )
@@ -204,10 +208,7 @@ class TaskConfig:
         self.duration = positive("duration", self.duration)
         self.max_force = positive("max_force", self.max_force)
         self.xi_limit = positive("xi_limit", self.xi_limit)
-        self.pose_limit = (
-            positive("pose_limit[0]", self.pose_limit[0]),
-            positive("pose_limit[1]", self.pose_limit[1]),
-        )
+        self.pose_limit = self._pose_limit(self.pose_limit)
         self.initial_speed = speed_range("initial_speed", self.initial_speed, self.xi_limit)
         self.target_speed = speed_range("target_speed", self.target_speed, self.xi_limit)
         self.perturbation = in_range(
@@ -220,26 +221,72 @@ class TaskConfig:
         self.reward_weights = _weights(self.reward_weights)
         self.dt = 2.0 * math.pi / self.steps_per_period
         self._check_physics()
+        self._require(*DESCRIPTIONS)  # assumptions 1-4 too (after the conditioning limits)
         self.time_limit = self._time_limit()
         self.code, self.I, self.Iinv = kernel_arrays(s)
-        P = np.zeros(PARAM_WIDTH)
-        P[P_DT] = self.dt
-        P[P_MAX_FORCE] = self.max_force
-        P[P_SUBSTEPS] = self.substeps
-        P[P_MAX_STEPS] = self.time_limit
-        P[P_XI_LIMIT] = self.xi_limit
-        P[P_POSE_LIMIT : P_POSE_LIMIT + 2] = self.pose_limit
-        P[P_WEIGHTS : P_WEIGHTS + 4] = [self.reward_weights[k] for k in DEFAULT_REWARD_WEIGHTS]
-        P[P_SPEED_ROW : P_SPEED_ROW + 3] = np.linalg.inv(s.basis)[-1]
-        P[P_XI_RE : P_XI_RE + 3] = s.xi_re
-        P[P_FORCES : P_FORCES + 6] = np.asarray(s.forces, dtype=float).ravel()
+        lay = self.layout = LAYOUT_3 if s.n == 3 else task_layout(s.n, s.m, s.group.matrix_dim)
+        if self.code == SE3_CODE:
+            self.task_step, self.task_reset = task_step_se3, task_reset_se3
+        else:
+            self.task_step, self.task_reset = task_step, task_reset
+        self.row_info = make_row_info(lay)
+        n, m = s.n, s.m
+        P = np.zeros(lay.param_width)
+        P[lay.p_dt] = self.dt
+        P[lay.p_max_force] = self.max_force
+        P[lay.p_substeps] = self.substeps
+        P[lay.p_max_steps] = self.time_limit
+        P[lay.p_xi_limit] = self.xi_limit
+        P[lay.p_pose_limit : lay.p_pose_limit + n - 1] = self.pose_limit
+        P[lay.p_weights : lay.p_weights + 4] = [
+            self.reward_weights[k] for k in DEFAULT_REWARD_WEIGHTS
+        ]
+        P[lay.p_speed_row : lay.p_speed_row + n] = np.linalg.inv(s.basis)[-1]
+        P[lay.p_xi_re : lay.p_xi_re + n] = s.xi_re
+        P[lay.p_forces : lay.p_forces + n * m] = np.asarray(s.forces, dtype=float).ravel()
         self.params = P
         self.default_options = ResetOptions(self.initial_speed, self.target_speed)
+        k = s.group.matrix_dim
+        self.identity_state = np.concatenate(
+            [np.eye(k).ravel(), np.zeros(n), np.eye(k).ravel()]
+        )  # g = I, xi = 0, g_ref = I
+        self.identity_state.setflags(write=False)
+
+    def _require(self, *names: str) -> None:
+        """``system.require(*names)``, the message prefixed with the physical parameters."""
+        try:
+            self.system.require(*names)
+        except ValueError as error:
+            raise ValueError(f"{self.parameters}: {error}") from None
+
+    def _pose_limit(self, value: Any) -> tuple[float, ...]:
+        """``n - 1`` positive bounds of the observed pose error (``None``: the group's default,
+        pi for angles, and for offsets a bound they cannot reach before the velocity bound ends
+        the episode, ``sqrt(3) (xi_limit duration + perturbation) + 1``)."""
+        s = self.system
+        n = s.n
+        if value is None:
+            offset = math.sqrt(3.0) * (self.xi_limit * self.duration + self.perturbation) + 1.0
+            if s.group.kernel_code == SE3_CODE:
+                return (math.pi,) * 3 + (offset,) * (n - 4)
+            if s.group.rotation_dim == 3:  # SO(3)
+                return (math.pi,) * (n - 1)
+            return (math.pi,) + (offset,) * (n - 2)
+        if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+            raise ArgumentTypeError(
+                f"pose_limit must be None or a sequence of n - 1 = {n - 1} numbers, got {value!r}"
+            )
+        if len(value) != n - 1:
+            raise ValueError(f"pose_limit must have n - 1 = {n - 1} entries, got {len(value)}")
+        return tuple(positive(f"pose_limit[{i}]", v) for i, v in enumerate(value))
 
     # ------------------------------------------------------------------ limits
     def _check_physics(self) -> None:
         s = self.system
-        for label, matrix in (("inertia matrix I", s.inertia), ("basis [b_1 b_2 xi_re]", s.basis)):
+        for label, matrix in (
+            ("inertia matrix I", s.inertia),
+            ("basis [b_1 ... b_m xi_re]", s.basis),
+        ):
             condition = float(np.linalg.cond(matrix))
             if not condition <= MAX_CONDITION:
                 raise ValueError(
@@ -248,6 +295,8 @@ class TaskConfig:
                     "and speeds at that scale (choose parameters of comparable magnitude)"
                 )
         kick = self.dt * self.max_force * float(np.linalg.norm(s.B, 2))
+        # sqrt(3) xi_limit: the largest |xi| in the box for n = 3, the largest angular velocity
+        # |omega| on SE(3) (the exponential's angle; the translation enters it linearly)
         angle = self.dt / self.substeps * (math.sqrt(3.0) * self.xi_limit + kick)
         if not angle <= MAX_SUBSTEP_ANGLE:
             raise ValueError(
@@ -283,7 +332,8 @@ class TaskConfig:
     # ------------------------------------------------------------------ spaces
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         L = self.xi_limit
-        high = np.array([L, L, L, L, 1.0, 1.0, *self.pose_limit], dtype=np.float32)
+        n = self.system.n
+        high = np.array([*([L] * (n + 1)), 1.0, 1.0, *self.pose_limit], dtype=np.float32)
         return -high, high
 
     # ------------------------------------------------------------------ reset
@@ -323,7 +373,7 @@ class TaskConfig:
             g = self.system.group.check_element("options['g']", options["g"], tol=1e-9)
         xi = None
         if "xi" in options:
-            xi = finite_array("options['xi']", options["xi"], (3,))
+            xi = finite_array("options['xi']", options["xi"], (self.system.n,))
             if np.abs(xi).max() > self.xi_limit:
                 raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
         return ResetOptions(initial, target, g, xi)
@@ -335,11 +385,13 @@ class TaskConfig:
 
         Draws, in this order: the initial speed, the target speed (each ``low + (high - low) u``
         with ``u = rng.random()``, as ``rng.uniform(low, high)``), then, if ``perturbation > 0``,
-        six numbers ``z ~ U(-1, 1)``: ``xi += perturbation * z[:3]`` (clipped to the box) and
-        ``g = g_ref exp(perturbation * z[3:])``. ``options`` (from :meth:`reset_options`) may
+        ``2 n`` numbers ``z ~ U(-1, 1)``: ``xi += perturbation * z[:n]`` (clipped to the box) and
+        ``g = g_ref exp(perturbation * z[n:])``. ``options`` (from :meth:`reset_options`) may
         override the two speed ranges and set the exact initial ``g`` (then ``g_ref = g``) and
         ``xi``.
         """
+        lay = self.layout
+        n = self.system.n
         u0, u1 = rng.random(2).tolist()
         lo, hi = options.initial_speed
         speed0 = lo + (hi - lo) * u0
@@ -347,25 +399,22 @@ class TaskConfig:
         target = lo + (hi - lo) * u1
         if options.g is None and options.xi is None and self.perturbation == 0.0:
             # fast path (the autoresets of the vector env)
-            row[COL_G : COL_G_REF + 9] = _IDENTITY_STATE
-            row[COL_XI : COL_XI + 3] = speed0 * self.system.xi_re
-            row[COL_TARGET] = target
+            row[lay.col_g : lay.col_step] = self.identity_state
+            row[lay.col_xi : lay.col_xi + n] = speed0 * self.system.xi_re
+            row[lay.col_target] = target
             return
         G = self.system.group
-        g_ref = np.eye(3) if options.g is None else options.g
+        k = G.matrix_dim
+        g_ref = np.eye(k) if options.g is None else options.g
         g = g_ref.copy()
         xi = speed0 * self.system.xi_re if options.xi is None else options.xi
         if self.perturbation > 0.0:
-            z = rng.uniform(-1.0, 1.0, size=6)
+            z = rng.uniform(-1.0, 1.0, size=2 * n)
             if options.xi is None:
-                xi = np.clip(xi + self.perturbation * z[:3], -self.xi_limit, self.xi_limit)
+                xi = np.clip(xi + self.perturbation * z[:n], -self.xi_limit, self.xi_limit)
             if options.g is None:
-                g = G.mul_exp(g_ref, self.perturbation * z[3:])
-        row[COL_G : COL_G + 9] = g.ravel()
-        row[COL_XI : COL_XI + 3] = xi
-        row[COL_G_REF : COL_G_REF + 9] = g_ref.ravel()
-        row[COL_TARGET] = target
-
-
-_IDENTITY_STATE = np.concatenate([np.eye(3).ravel(), np.zeros(3), np.eye(3).ravel()])
-_IDENTITY_STATE.setflags(write=False)
+                g = G.mul_exp(g_ref, self.perturbation * z[n:])
+        row[lay.col_g : lay.col_g + k * k] = g.ravel()
+        row[lay.col_xi : lay.col_xi + n] = xi
+        row[lay.col_g_ref : lay.col_g_ref + k * k] = g_ref.ravel()
+        row[lay.col_target] = target

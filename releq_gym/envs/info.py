@@ -9,7 +9,10 @@ Three shapes of the same content:
   have to split the batched arrays).
 
 Every array is a view of one private copy of the state taken at the call, so later steps never
-change a returned ``info``.
+change a returned ``info``. The default layout is that of ``n = 3`` (:data:`~.layout.LAYOUT_3`);
+``layout=`` (a :class:`~.layout.TaskLayout`) gives the same keys for any ``n``, ``m`` (shapes
+``g``/``g_ref`` ``(k, k)``, ``xi`` ``(n,)``, ``force`` ``(m,)``, ``pose_error`` ``(n - 1,)``), and
+:func:`make_row_info` the single environment's builder for a layout.
 """
 
 from __future__ import annotations
@@ -38,15 +41,63 @@ from .layout import (
     COL_XI,
     INFO_FIELDS,
     INFO_KEYS,
+    LAYOUT_3,
+    TaskLayout,
 )
 
-__all__ = ["INFO_KEYS", "batched_info", "row_info", "row_infos"]
+__all__ = ["INFO_KEYS", "batched_info", "make_row_info", "row_info", "row_infos"]
 
-# the table with the array slices precomputed, in the table's order
-_FIELDS = tuple(
-    (key, slice(col, col + math.prod(shape)) if kind == "array" else col, shape, kind)
-    for key, col, shape, kind in INFO_FIELDS
-)
+Field = tuple[str, Any, tuple[int, ...], str]
+
+
+def _fields(table: Iterable[tuple[str, int, tuple[int, ...], str]]) -> tuple[Field, ...]:
+    """The table with the array slices precomputed, in the table's order."""
+    return tuple(
+        (key, slice(col, col + math.prod(shape)) if kind == "array" else col, shape, kind)
+        for key, col, shape, kind in table
+    )
+
+
+_FIELDS = _fields(INFO_FIELDS)
+_LAYOUT_FIELDS: dict[TaskLayout, tuple[Field, ...]] = {LAYOUT_3: _FIELDS}
+
+
+def _fields_of(layout: TaskLayout) -> tuple[Field, ...]:
+    fields = _LAYOUT_FIELDS.get(layout)
+    if fields is None:
+        fields = _LAYOUT_FIELDS[layout] = _fields(layout.info_fields())
+    return fields
+
+
+class LayoutRowInfo:
+    """:func:`row_info` for any layout, built from its table (a picklable callable)."""
+
+    def __init__(self, layout: TaskLayout) -> None:
+        self.layout = layout
+        self.fields = _fields_of(layout)
+
+    def __call__(self, row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
+        r = row.copy()
+        v = r.tolist()
+        info: dict[str, Any] = {}
+        for key, where, shape, kind in self.fields:
+            if kind == "array":
+                info[key] = r[where].reshape(shape)
+            elif kind == "bool":
+                info[key] = v[where] != 0.0
+            elif kind == "time":
+                info[key] = v[where] * dt
+            else:
+                info[key] = v[where]
+        return info, v
+
+
+def make_row_info(layout: TaskLayout) -> Any:
+    """The single environment's ``info`` builder for ``layout``: :func:`row_info` for ``n = 3``,
+    else a :class:`LayoutRowInfo` (same keys, order and kinds)."""
+    if layout == LAYOUT_3:
+        return row_info
+    return LayoutRowInfo(layout)
 
 
 def _column(s: np.ndarray, dt: float, field: tuple[str, Any, tuple[int, ...], str]) -> np.ndarray:
@@ -90,10 +141,12 @@ def row_info(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
     return info, v
 
 
-def batched_info(state: np.ndarray, dt: float) -> dict[str, np.ndarray]:
+def batched_info(
+    state: np.ndarray, dt: float, layout: TaskLayout = LAYOUT_3
+) -> dict[str, np.ndarray]:
     """The vector environment's ``info``: the same keys, arrays with a leading batch axis."""
     s = state.copy()
-    return {field[0]: _column(s, dt, field) for field in _FIELDS}
+    return {field[0]: _column(s, dt, field) for field in _fields_of(layout)}
 
 
 def row_infos(
@@ -101,6 +154,7 @@ def row_infos(
     dt: float,
     rows: Sequence[int] | None = None,
     keys: Iterable[str] | None = None,
+    layout: TaskLayout = LAYOUT_3,
 ) -> list[dict[str, Any]]:
     """One :func:`row_info` dict per row in ``rows`` (default: all), restricted to ``keys``.
 
@@ -110,7 +164,8 @@ def row_infos(
     count = state.shape[0] if rows is None else len(rows)
     if keys is None and count <= 4:  # a few rows: row by row is faster
         indices = range(count) if rows is None else rows
-        return [row_info(state[i], dt)[0] for i in indices]
+        one = make_row_info(layout)
+        return [one(state[i], dt)[0] for i in indices]
     s = state.copy() if rows is None else state[list(rows)]
     wanted = None if keys is None else set(keys)
     if wanted is not None:
@@ -121,7 +176,7 @@ def row_infos(
             return [{} for _ in range(count)]
     names: list[str] = []
     columns: list[Any] = []
-    for field in _FIELDS:
+    for field in _fields_of(layout):
         if wanted is None or field[0] in wanted:
             names.append(field[0])
             column = _column(s, dt, field)

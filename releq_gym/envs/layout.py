@@ -5,13 +5,18 @@ the step count, the target speed, then the outputs of the last step: reward, spe
 velocity, pose error (2), the four cost terms, the applied force (2), terminated, truncated,
 diverged, termination charge. Observations go to a separate ``(N, OBS_DIM)`` float32 array.
 
-The layout is fixed at ``n = 3`` (group dimension) and ``m = 2`` (inputs), the two systems of the
-paper; every offset below is named, so a layout for other ``n``, ``m`` changes this module and the
-kernels only. :data:`INFO_FIELDS` is the one table from which every ``info`` dict is built
-(:mod:`releq_gym.envs.info`).
+The module constants are the layout of ``n = 3`` (group dimension), ``m = 2`` (inputs) and 3x3
+matrices (SE(2), SO(3)), used as compile-time constants by :mod:`releq_gym.envs.task_kernels`.
+:func:`task_layout` gives the same layout for any ``(n, m, k)`` (``k x k`` matrices; the columns in
+the same order, their widths ``k^2``, ``n``, ``n - 1``, ``m``), which the SE(3) kernels
+(:mod:`releq_gym.envs.task_kernels_se3`, ``n = 6``, ``m = 5``, ``k = 4``) and the ``info`` builders
+use. :data:`INFO_FIELDS` is the one table from which every ``info`` dict is built
+(:mod:`releq_gym.envs.info`); :meth:`TaskLayout.info_fields` is its twin for any layout.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 # ---------------------------------------------------------------------------- state row
 COL_G = 0  # 9 entries, row-major
@@ -79,3 +84,110 @@ INFO_FIELDS: tuple[tuple[str, int, tuple[int, ...], str], ...] = (
     ("termination_penalty", COL_PENALTY, (), "float"),
 )
 INFO_KEYS: tuple[str, ...] = tuple(field[0] for field in INFO_FIELDS)
+
+
+# ---------------------------------------------------------------------------- any (n, m, k)
+@dataclass(frozen=True)
+class TaskLayout:
+    """Offsets of the state row, parameter vector and observation for ``n``, ``m``, ``k x k``.
+
+    The columns are those of the module constants in the same order; :func:`task_layout` builds
+    it, and ``task_layout(3, 2, 3)`` reproduces the constants exactly (tested).
+    """
+
+    n: int
+    m: int
+    k: int
+    col_g: int
+    col_xi: int
+    col_g_ref: int
+    col_step: int
+    col_target: int
+    col_reward: int
+    col_speed: int
+    col_transverse: int
+    col_pose: int
+    col_cost_speed: int
+    col_cost_transverse: int
+    col_cost_pose: int
+    col_cost_force: int
+    col_force: int
+    col_terminated: int
+    col_truncated: int
+    col_diverged: int
+    col_penalty: int
+    state_width: int
+    p_dt: int
+    p_max_force: int
+    p_substeps: int
+    p_max_steps: int
+    p_xi_limit: int
+    p_pose_limit: int
+    p_weights: int
+    p_speed_row: int
+    p_xi_re: int
+    p_forces: int
+    param_width: int
+    obs_dim: int
+
+    @property
+    def observation_layout(self) -> dict[str, slice]:
+        """``xi`` (n), ``target`` (1), ``phase`` (2), ``pose`` (n - 1)."""
+        n = self.n
+        return {
+            "xi": slice(0, n),
+            "target": slice(n, n + 1),
+            "phase": slice(n + 1, n + 3),
+            "pose": slice(n + 3, 2 * n + 2),
+        }
+
+    def info_fields(self) -> tuple[tuple[str, int, tuple[int, ...], str], ...]:
+        """:data:`INFO_FIELDS` for this layout (same keys and order; shapes from n, m, k)."""
+        k, n, m = self.k, self.n, self.m
+        return (
+            ("g", self.col_g, (k, k), "array"),
+            ("xi", self.col_xi, (n,), "array"),
+            ("g_ref", self.col_g_ref, (k, k), "array"),
+            ("t", self.col_step, (), "time"),
+            ("speed", self.col_speed, (), "float"),
+            ("target_speed", self.col_target, (), "float"),
+            ("force", self.col_force, (m,), "array"),
+            ("transverse_velocity", self.col_transverse, (), "float"),
+            ("pose_error", self.col_pose, (n - 1,), "array"),
+            ("cost_speed", self.col_cost_speed, (), "float"),
+            ("cost_transverse", self.col_cost_transverse, (), "float"),
+            ("cost_pose", self.col_cost_pose, (), "float"),
+            ("cost_force", self.col_cost_force, (), "float"),
+            ("diverged", self.col_diverged, (), "bool"),
+            ("termination_penalty", self.col_penalty, (), "float"),
+        )
+
+
+def task_layout(n: int, m: int, k: int) -> TaskLayout:
+    """The state/parameter/observation layout of a system with ``n``, ``m`` and ``k x k`` matrices."""
+    col: dict[str, int] = {}
+    at = 0
+    for name, width in (
+        ("col_g", k * k), ("col_xi", n), ("col_g_ref", k * k), ("col_step", 1),
+        ("col_target", 1), ("col_reward", 1), ("col_speed", 1), ("col_transverse", 1),
+        ("col_pose", n - 1), ("col_cost_speed", 1), ("col_cost_transverse", 1),
+        ("col_cost_pose", 1), ("col_cost_force", 1), ("col_force", m), ("col_terminated", 1),
+        ("col_truncated", 1), ("col_diverged", 1), ("col_penalty", 1),
+    ):  # fmt: skip
+        col[name] = at
+        at += width
+    col["state_width"] = at
+    at = 0
+    for name, width in (
+        ("p_dt", 1), ("p_max_force", 1), ("p_substeps", 1), ("p_max_steps", 1),
+        ("p_xi_limit", 1), ("p_pose_limit", n - 1), ("p_weights", 4), ("p_speed_row", n),
+        ("p_xi_re", n), ("p_forces", n * m),
+    ):  # fmt: skip
+        col[name] = at
+        at += width
+    col["param_width"] = at
+    return TaskLayout(n=n, m=m, k=k, obs_dim=2 * n + 2, **col)
+
+
+#: The layout of the module constants (n = 3, m = 2, 3x3 matrices).
+LAYOUT_3 = task_layout(3, 2, 3)

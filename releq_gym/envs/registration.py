@@ -26,8 +26,9 @@ import gymnasium
 from .base import ReleqEnv
 from .planar_body import PlanarBodyEnv
 from .satellite import SatelliteEnv
+from .underwater_vehicle import UnderwaterVehicleEnv
 
-__all__ = ["make_planar_body", "make_satellite"]
+__all__ = ["make_planar_body", "make_satellite", "make_underwater_vehicle"]
 
 
 def _make_argument(depth: int) -> int | None:
@@ -62,5 +63,11 @@ def make_satellite(**kwargs: Any) -> ReleqEnv:
     return _create(SatelliteEnv, kwargs)
 
 
+def make_underwater_vehicle(**kwargs: Any) -> ReleqEnv:
+    """``UnderwaterVehicleEnv(**kwargs)`` with the time limit of the ``gym.make`` call."""
+    return _create(UnderwaterVehicleEnv, kwargs)
+
+
 make_planar_body.metadata = PlanarBodyEnv.metadata  # type: ignore[attr-defined]
 make_satellite.metadata = SatelliteEnv.metadata  # type: ignore[attr-defined]
+make_underwater_vehicle.metadata = UnderwaterVehicleEnv.metadata  # type: ignore[attr-defined]

@@ -1,5 +1,8 @@
 """Rendering with matplotlib: the planar body as an ellipse with the path of its centre of mass
-(as in the paper's Fig. 2), the satellite as its body axes with the trace of its spin axis.
+(as in the paper's Fig. 2), the satellite as its body axes with the trace of its spin axis, the
+underwater vehicle (SE(3)) as its body axes at its position in a 3-D view with its path and the
+reference line. :data:`RENDERERS` maps ``group.kernel_code`` to the renderer a generic
+``ReleqEnv(system)`` of that group uses.
 
 ``"rgb_array"`` draws on an off-screen Agg canvas (no display, no pyplot) and returns an
 ``(H, W, 3)`` uint8 array. ``"human"`` opens a pyplot window when matplotlib's backend is
@@ -186,3 +189,50 @@ class SatelliteRenderer(_Renderer):
         ax.set_title(f"satellite, t = {t:.2f}", fontsize=9)
         ax.tick_params(labelsize=6)
         ax.legend(loc="upper left", fontsize=6)
+
+
+class VehicleRenderer(_Renderer):
+    """3-D view of an SE(3) body: its axes (columns of ``R``) drawn at its position ``p`` (the
+    first, ``xi_re``'s direction, longest), the path of ``p`` and the reference line
+    ``{g_ref exp(s e4)}`` through ``p_ref`` along ``R_ref e1`` (dashed)."""
+
+    def _point(self, g: np.ndarray) -> tuple[float, ...]:
+        return float(g[0, 3]), float(g[1, 3]), float(g[2, 3])
+
+    def _draw(self, fig: Any, g: np.ndarray, g_ref: np.ndarray, t: float) -> None:
+        ax = fig.add_subplot(projection="3d")
+        finite = bool(np.all(np.isfinite(g)))
+        path = np.array(self.points) if self.points else np.zeros((1, 3))
+        path = path[np.all(np.isfinite(path), axis=1)]
+        if not len(path):
+            path = np.zeros((1, 3))
+        R = g[:3, :3] if finite else np.eye(3)
+        p = g[:3, 3] if finite else path[-1]
+        lo, hi = np.minimum(path.min(axis=0), p), np.maximum(path.max(axis=0), p)
+        centre, half = (lo + hi) / 2.0, float(max((hi - lo).max() / 2.0 + 0.5, 1.0))
+        size = 0.4 * half
+        for k, (colour, length) in enumerate(
+            (("tab:red", 1.0), ("tab:green", 0.5), ("tab:blue", 0.5))
+        ):
+            tip = p + size * length * R[:, k]
+            ax.plot([p[0], tip[0]], [p[1], tip[1]], [p[2], tip[2]], color=colour, lw=2.5,
+                    label=f"body e{k + 1}")  # fmt: skip
+        ax.plot(path[:, 0], path[:, 1], path[:, 2], ":", color="tab:purple", lw=1.2, label="path")
+        p0, d = g_ref[:3, 3], g_ref[:3, 0]
+        s = np.array([-2.0 * half, 2.0 * half]) + float(d @ (centre - p0))
+        line = p0[:, None] + d[:, None] * s[None, :]
+        ax.plot(line[0], line[1], line[2], color="0.5", ls="--", lw=1.0, label="reference")
+        for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+            setter(c - half, c + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_title(f"underwater vehicle, t = {t:.2f}", fontsize=9)
+        ax.tick_params(labelsize=6)
+        ax.legend(loc="upper left", fontsize=6)
+
+
+#: ``group.kernel_code`` -> renderer class of a generic ``ReleqEnv(system)`` (SO(3), SE(2), SE(3)).
+RENDERERS: dict[int, type[_Renderer]] = {
+    0: SatelliteRenderer,
+    1: PlanarRenderer,
+    2: VehicleRenderer,
+}

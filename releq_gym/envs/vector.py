@@ -37,8 +37,7 @@ from ..validation import positive_int
 from .attributes import TaskAttributes
 from .config import TaskConfig
 from .info import batched_info, row_infos
-from .layout import COL_REWARD, COL_TERMINATED, COL_TRUNCATED, INFO_KEYS, OBS_DIM, STATE_WIDTH
-from .task_kernels import task_reset, task_step
+from .layout import INFO_KEYS
 
 #: The largest batch (the state alone takes 304 bytes per sub-environment).
 MAX_NUM_ENVS = 10**7
@@ -82,10 +81,10 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self.single_action_space = spaces.Box(-1.0, 1.0, (system.m,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self._state = np.zeros((n, STATE_WIDTH))
-        self._state[:, 0:9] = np.eye(3).ravel()
-        self._state[:, 12:21] = np.eye(3).ravel()
-        self._obs = np.zeros((n, OBS_DIM), dtype=np.float32)
+        lay = self._layout = self._config.layout
+        self._state = np.zeros((n, lay.state_width))
+        self._state[:, lay.col_g : lay.col_step] = self._config.identity_state
+        self._obs = np.zeros((n, lay.obs_dim), dtype=np.float32)
         self._actions = np.zeros((n, system.m))
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
@@ -102,7 +101,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         """The latest full state of every sub-environment as batched ``info`` arrays (copies)."""
         if not self._was_reset:
             raise RuntimeError("call reset() before controller_state()")
-        return batched_info(self._state, self._config.dt)
+        return batched_info(self._state, self._config.dt, self._layout)
 
     def info_dicts(
         self, indices: list[int] | None = None, keys: Any = None
@@ -111,7 +110,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         single-environment dict each (``keys`` restricts the keys), built from the state directly."""
         if not self._was_reset:
             raise RuntimeError("call reset() before info_dicts()")
-        return row_infos(self._state, self._config.dt, indices, keys)
+        return row_infos(self._state, self._config.dt, indices, keys, self._layout)
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -160,7 +159,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
             c.sample_reset(self._rngs[i], parsed, self._state[i])
-        task_reset(c.code, c.params, self._state, self._obs, mask)
+        c.task_reset(c.code, c.params, self._state, self._obs, mask)
         self._autoreset[mask] = False
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
@@ -178,7 +177,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         auto = self._autoreset
         resetting = bool(auto.any())
         active = ~auto if resetting else self._all
-        bad = task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active)
+        bad = c.task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active)
         if bad >= 0:
             raise ValueError(
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
@@ -187,11 +186,12 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             defaults = c.default_options
             for i in np.flatnonzero(auto).tolist():
                 c.sample_reset(self._rngs[i], defaults, self._state[i])
-            task_reset(c.code, c.params, self._state, self._obs, auto)
+            c.task_reset(c.code, c.params, self._state, self._obs, auto)
         state = self._state
-        terminated = state[:, COL_TERMINATED] != 0.0
-        truncated = state[:, COL_TRUNCATED] != 0.0
-        rewards = state[:, COL_REWARD].copy()
+        lay = self._layout
+        terminated = state[:, lay.col_terminated] != 0.0
+        truncated = state[:, lay.col_truncated] != 0.0
+        rewards = state[:, lay.col_reward].copy()
         np.logical_or(terminated, truncated, out=self._autoreset)
         return (
             self._obs.copy(),
@@ -211,7 +211,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         return a
 
     def _info(self, mask: np.ndarray) -> dict[str, Any]:
-        info: dict[str, Any] = batched_info(self._state, self._config.dt)
+        info: dict[str, Any] = batched_info(self._state, self._config.dt, self._layout)
         for key in INFO_KEYS:
             info["_" + key] = mask
         return info

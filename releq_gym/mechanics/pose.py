@@ -7,7 +7,9 @@ this class evolves as a function of itself and ``xi`` only: together with ``xi``
 observation. (The class modulo *right* multiplication would change with the unobserved along-track
 coordinate ``s``.) It has ``n - 1`` components.
 
-Implemented for ``xi_re = e3`` (the two systems of the paper):
+The formulas are written for ``xi_re`` along a coordinate axis (a positive multiple of ``e3`` on
+SO(3) and SE(2), of ``e4`` on SE(3); the class modulo ``exp(s c xi_re)`` is the same for any
+``c != 0``):
 
 * SE(2) (``xi = (omega, v1, v2)``, ``xi_re = e3`` a translation along the body's second axis):
   ``(heading, offset)`` with ``heading = atan2(h_10, h_00)`` in ``(-pi, pi]`` and ``offset = h_02``,
@@ -20,6 +22,19 @@ Implemented for ``xi_re = e3`` (the two systems of the paper):
   ``log(h)``. At ``theta = pi`` (axis reversed) the direction is undefined and ``(pi, 0)`` is
   returned.
 
+* SE(3) (``xi = (omega, v)``, ``xi_re = e4`` a translation along the body's first axis): with
+  ``h = (R_h, p_h)``, left multiplication by ``exp(s e4)`` adds ``s e1`` to ``p_h``, so the class
+  is ``(R_h, p_h[1], p_h[2])``: the five components are the rotation vector ``log(R_h)`` (norm in
+  ``[0, pi]``) and the two transverse offsets ``(h_13, h_23)``.
+
+A general ``xi_re`` (any direction on SO(3); a pure translation ``(0, v)`` on SE(2) and SE(3)) is
+brought to the axis by a change of body frame: :func:`axis_frame` gives a rotation ``c`` with
+``Ad_c xi_re = |xi_re| e_axis``; since ``exp(s Ad_c xi_re) = c exp(s xi_re) c^-1``, the class of
+``h`` modulo ``exp(s xi_re)`` is the axis formula applied to ``c h c^-1`` (exactly, not to first
+order). That is the frame of ``system.in_body_frame(c)``, in which the environments simulate such a
+system. An ``xi_re`` with a rotational part on SE(2)/SE(3) (a circular or helical glide) raises
+``NotImplementedError``.
+
 :func:`pose_error` is the NumPy reference; the environments' compiled task kernel
 (:mod:`releq_gym.envs.task_kernels`) evaluates the same formulas per step (tested to agree).
 :func:`pose_cost` is a smooth surrogate of ``|pose_error|^2`` with the same second-order term,
@@ -27,10 +42,7 @@ written with indexing and arithmetic only, so that it accepts NumPy arrays and s
 (CasADi ``SX``/``MX``) alike: the MPC baseline minimises it.
 
 Extending: the formulas are chosen by ``group.kernel_code`` (:data:`POSE_ERRORS`,
-:data:`POSE_COSTS`). A general ``xi_re`` reduces to ``e3`` by a fixed change of body frame ``A``
-with ``A xi_re = e3`` (``h -> A h A^{-1}`` for a group automorphism); SE(3) adds a function of
-the same signature with ``n - 1 = 5`` components. Until then other cases raise
-``NotImplementedError``.
+:data:`POSE_COSTS`, :data:`POSE_AXES`).
 """
 
 from __future__ import annotations
@@ -41,12 +53,21 @@ from typing import Any
 
 import numpy as np
 
-from ..lie import SE2, SO3, MatrixLieGroup
+from ..lie import SE2, SE3, SO3, MatrixLieGroup
 
-__all__ = ["POSE_COSTS", "POSE_ERRORS", "pose_cost", "pose_error", "relative_pose"]
+__all__ = [
+    "POSE_AXES",
+    "POSE_COSTS",
+    "POSE_ERRORS",
+    "axis_frame",
+    "pose_cost",
+    "pose_error",
+    "relative_pose",
+]
 
 Array = np.ndarray
-_E3 = (0.0, 0.0, 1.0)
+#: Relative size of the off-axis components of ``xi_re`` below which it counts as on the axis.
+AXIS_TOL = 1e-12
 
 
 def relative_pose(group: type[MatrixLieGroup], g_ref: Any, g: Any) -> Array:
@@ -75,6 +96,19 @@ def _se2_heading_offset(h: Array) -> Array:
     return np.array([heading, float(h[0, 2])])
 
 
+def _so3_log(R: Array) -> Array:
+    return np.asarray(SO3.log(R), dtype=float)
+
+
+def _se3_rotation_offsets(h: Array) -> Array:
+    return np.concatenate([_so3_log(h[:3, :3]), [float(h[1, 3]), float(h[2, 3])]])
+
+
+def _se3_cost(h: Any) -> Any:
+    # (3 - tr R_h) + offsets^2 = 2 (1 - cos angle) + offsets^2
+    return 3.0 - h[0, 0] - h[1, 1] - h[2, 2] + h[1, 3] ** 2 + h[2, 3] ** 2
+
+
 def _so3_cost(h: Any) -> Any:
     # |h^T e3 - e3|^2 = 2 (1 - cos tilt)
     return h[2, 0] ** 2 + h[2, 1] ** 2 + (h[2, 2] - 1.0) ** 2
@@ -85,42 +119,102 @@ def _se2_cost(h: Any) -> Any:
     return 2.0 * (1.0 - h[0, 0]) + h[0, 2] ** 2
 
 
-#: kernel_code -> pose error of ``h`` (for ``xi_re = e3``).
+#: kernel_code -> pose error of ``h`` (for ``xi_re`` along the group's axis, :data:`POSE_AXES`).
 POSE_ERRORS: dict[int, Callable[[Array], Array]] = {
     SO3.kernel_code: _so3_tilt,
     SE2.kernel_code: _se2_heading_offset,
+    SE3.kernel_code: _se3_rotation_offsets,
 }
-#: kernel_code -> smooth surrogate of ``|pose error|^2`` (for ``xi_re = e3``).
+#: kernel_code -> smooth surrogate of ``|pose error|^2`` (for ``xi_re`` along the axis).
 POSE_COSTS: dict[int, Callable[[Any], Any]] = {
     SO3.kernel_code: _so3_cost,
     SE2.kernel_code: _se2_cost,
+    SE3.kernel_code: _se3_cost,
 }
+#: kernel_code -> index of the coordinate axis the formulas expect ``xi_re`` along.
+POSE_AXES: dict[int, int] = {SO3.kernel_code: 2, SE2.kernel_code: 2, SE3.kernel_code: 3}
 
 
-def _check(group: type[MatrixLieGroup], xi_re: Any, table: dict[int, Any]) -> Any:
+def _rotation_to(u: Array, axis: Array) -> Array:
+    """A rotation ``R`` (3x3) with ``R u = axis`` for unit vectors (Rodrigues about ``u x axis``)."""
+    k = np.cross(u, axis)
+    s, c = float(np.linalg.norm(k)), float(u @ axis)
+    if s < 1e-15:
+        if c > 0.0:
+            return np.eye(3)
+        # opposite: a half turn about any axis orthogonal to u
+        o = np.eye(3)[int(np.argmin(np.abs(u)))]
+        k = np.cross(u, o)
+        k /= np.linalg.norm(k)
+        return 2.0 * np.outer(k, k) - np.eye(3)
+    return np.asarray(SO3.exp(k / s * math.atan2(s, c)), dtype=float)
+
+
+def axis_frame(group: type[MatrixLieGroup], xi_re: Any) -> Array | None:
+    """A rotation ``c`` of ``group`` with ``Ad_c xi_re = |xi_re| e_axis`` (:data:`POSE_AXES`),
+    or ``None`` when ``xi_re`` already lies along the positive axis.
+
+    Raises:
+        NotImplementedError: for a group without pose error, or an ``xi_re`` with a rotational
+            part on SE(2)/SE(3) (a circular or helical glide: no axis frame of this kind).
+        ValueError: ``xi_re`` is zero.
+    """
     code = getattr(group, "kernel_code", None)
-    if code not in table:
+    if code not in POSE_AXES:
         raise NotImplementedError(f"no transverse pose error for the group {group.name}")
-    if not np.array_equal(np.asarray(xi_re, dtype=float), _E3):
+    z = np.asarray(xi_re, dtype=float)
+    axis = POSE_AXES[code]
+    norm = float(np.linalg.norm(z))
+    if not norm > 0.0:
+        raise ValueError("xi_re must be nonzero")
+    off = np.delete(z, axis)
+    if z[axis] > 0.0 and float(np.abs(off).max()) <= AXIS_TOL * norm:
+        return None
+    if code == SO3.kernel_code:
+        return _rotation_to(z / norm, np.eye(3)[2])
+    r = group.rotation_dim if code == SE3.kernel_code else 1
+    if float(np.abs(z[:r]).max()) > AXIS_TOL * norm:
         raise NotImplementedError(
-            f"the transverse pose error is implemented for xi_re = e3, got {np.asarray(xi_re)}"
+            f"xi_re = {z.tolist()} has a rotational part: the transverse pose error on "
+            f"{group.name} is implemented for a translational xi_re (0, v)"
         )
-    return table[code]
+    v = z[r:] / norm
+    if code == SE2.kernel_code:
+        angle = math.atan2(v[0], v[1])  # rotate v onto the second axis
+        ca, sa = math.cos(angle), math.sin(angle)
+        return np.array([[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]])
+    c = np.eye(4)
+    c[:3, :3] = _rotation_to(v, np.eye(3)[0])
+    return c
+
+
+def _moved(group: type[MatrixLieGroup], xi_re: Any, h: Any) -> Any:
+    c = axis_frame(group, xi_re)
+    if c is None:
+        return h
+    return c @ np.asarray(h, dtype=float) @ group.inverse(c)
 
 
 def pose_error(group: type[MatrixLieGroup], xi_re: Any, h: Any) -> Array:
     """The transverse pose error (``n - 1`` numbers) of ``h = g_ref^{-1} g`` (module docstring).
 
     Raises:
-        NotImplementedError: for a group or an ``xi_re`` not covered yet.
+        NotImplementedError: for a group or an ``xi_re`` not covered (see :func:`axis_frame`).
     """
-    return _check(group, xi_re, POSE_ERRORS)(np.asarray(h, dtype=float))
+    code = group.kernel_code
+    return POSE_ERRORS[code](np.asarray(_moved(group, xi_re, h), dtype=float))
 
 
 def pose_cost(group: type[MatrixLieGroup], xi_re: Any, h: Any) -> Any:
     """Smooth surrogate of ``|pose_error(h)|^2`` with the same second-order term.
 
-    SO(3): ``|h^T e3 - e3|^2 = 2 (1 - cos tilt)``; SE(2): ``2 (1 - cos heading) + offset^2``.
-    ``h`` may be a NumPy array or a symbolic matrix (anything indexable as ``h[i, j]``).
+    SO(3): ``|h^T e3 - e3|^2 = 2 (1 - cos tilt)``; SE(2): ``2 (1 - cos heading) + offset^2``;
+    SE(3): ``3 - tr R_h + h_13^2 + h_23^2 = 2 (1 - cos angle) + offsets^2``. ``h`` may be a NumPy
+    array or, for ``xi_re`` along the axis, a symbolic matrix (anything indexable as ``h[i, j]``).
     """
-    return _check(group, xi_re, POSE_COSTS)(h)
+    code = getattr(group, "kernel_code", None)
+    if code not in POSE_COSTS:
+        raise NotImplementedError(f"no transverse pose error for the group {group.name}")
+    if axis_frame(group, xi_re) is None:
+        return POSE_COSTS[code](h)
+    return POSE_COSTS[code](_moved(group, xi_re, h))

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import releq_gym
-from releq_gym.envs import PlanarBodyEnv, SatelliteEnv
+from releq_gym.envs import PlanarBodyEnv, SatelliteEnv, UnderwaterVehicleEnv
 
 IDS = list(releq_gym.env_ids())
 
@@ -53,13 +53,21 @@ def _vec(env_id: str = "ReleqSatellite-v0", n: int = 3, **kwargs):
         (SatelliteEnv, {"max_episode_steps": 0}, ValueError, "max_episode_steps"),
         (SatelliteEnv, {"max_episode_steps": "10"}, TypeError, "max_episode_steps"),
         (SatelliteEnv, {"max_episode_steps": 10**8}, ValueError, "max_episode_steps"),
+        (UnderwaterVehicleEnv, {"inertia": (0.5, -1.0, 1.8)}, ValueError, "inertia"),
+        (UnderwaterVehicleEnv, {"masses": (1.0, math.nan, 2.4)}, ValueError, "masses"),
+        (UnderwaterVehicleEnv, {"masses": (1.0, 2.0)}, ValueError, "masses"),
+        (UnderwaterVehicleEnv, {"masses": (1e-30, 2.0, 2.4)}, ValueError, "masses"),
+        (UnderwaterVehicleEnv, {"max_force": 1e308}, ValueError, "max_force"),
+        (UnderwaterVehicleEnv, {"pose_limit": (1.0,)}, TypeError, "pose_limit"),
     ],
 )
 def test_bad_construction_is_rejected_with_its_reason(cls, kwargs, error, match):
     with pytest.raises(error, match=match):
         cls(**kwargs)
-    vector = releq_gym.envs.PlanarBodyVectorEnv if cls is PlanarBodyEnv else None
-    vector = vector or releq_gym.envs.SatelliteVectorEnv
+    vector = {
+        PlanarBodyEnv: releq_gym.envs.PlanarBodyVectorEnv,
+        UnderwaterVehicleEnv: releq_gym.envs.UnderwaterVehicleVectorEnv,
+    }.get(cls, releq_gym.envs.SatelliteVectorEnv)
     with pytest.raises(error, match=match):
         vector(2, **kwargs)
 
@@ -129,12 +137,12 @@ def test_a_rejected_vector_reset_consumes_no_random_draw():
 def test_step_before_reset_is_an_error(env_id):
     env = gym.make(env_id).unwrapped
     with pytest.raises(RuntimeError, match="reset"):
-        env.step(np.zeros(2, np.float32))
+        env.step(np.zeros(env.system.m, np.float32))
     with pytest.raises(RuntimeError, match="reset"):
         env.controller_state()
     venv = _vec(env_id)
     with pytest.raises(RuntimeError, match="reset"):
-        venv.step(np.zeros((3, 2), np.float32))
+        venv.step(np.zeros(venv.action_space.shape, np.float32))
     with pytest.raises(RuntimeError, match="reset"):
         venv.unwrapped.controller_state()
 
@@ -146,24 +154,25 @@ def test_step_after_termination_is_an_error_and_charges_once(env_id):
     charges = []
     terminated = False
     while not terminated:
-        _, reward, terminated, truncated, info = env.step(np.array([1.0, 0.0], np.float32))
+        _, reward, terminated, truncated, info = env.step(np.eye(env.system.m, dtype=np.float32)[0])
         charges.append(info["termination_penalty"])
     assert terminated and charges[-1] > 0 and not any(charges[:-1])
     for _ in range(3):
         with pytest.raises(RuntimeError, match="reset"):
-            env.step(np.zeros(2, np.float32))
+            env.step(np.zeros(env.system.m, np.float32))
     env.reset(seed=1)  # a reset starts a new episode
-    assert env.step(np.zeros(2, np.float32))[4]["termination_penalty"] == 0.0
+    assert env.step(np.zeros(env.system.m, np.float32))[4]["termination_penalty"] == 0.0
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_step_after_truncation_is_an_error(env_id):
     env = gym.make(env_id, max_episode_steps=3).unwrapped
     env.reset(seed=0)
-    flags = [env.step(np.zeros(2, np.float32))[3] for _ in range(3)]
+    zero = np.zeros(env.system.m, np.float32)
+    flags = [env.step(zero)[3] for _ in range(3)]
     assert flags == [False, False, True]
     with pytest.raises(RuntimeError, match="ended"):
-        env.step(np.zeros(2, np.float32))
+        env.step(zero)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -171,16 +180,17 @@ def test_a_non_finite_state_is_visibly_diverged(env_id):
     """A state that turns NaN terminates; its observation is at the box edge, not zero."""
     env = gym.make(env_id).unwrapped
     env.reset(seed=0)
-    env._state[0, 9:12] = math.nan  # a fault: the velocity is lost
-    obs, reward, terminated, truncated, info = env.step(np.zeros(2, np.float32))
+    n, col = env.system.n, env.config.layout.col_xi
+    env._state[0, col : col + n] = math.nan  # a fault: the velocity is lost
+    obs, reward, terminated, truncated, info = env.step(np.zeros(env.system.m, np.float32))
     assert terminated and info["diverged"] and not truncated
-    np.testing.assert_array_equal(obs[:3], np.full(3, env.xi_limit, np.float32))
+    np.testing.assert_array_equal(obs[:n], np.full(n, env.xi_limit, np.float32))
     assert env.observation_space.contains(obs)
     assert math.isfinite(reward) and reward < -100.0  # the termination charge, not 0
     vec = _vec(env_id, 2)
     vec.reset(seed=0)
     vec.unwrapped._state[1, 0] = math.inf
-    obs, rewards, terminated, _, _ = vec.step(np.zeros((2, 2), np.float32))
+    obs, rewards, terminated, _, _ = vec.step(np.zeros(vec.action_space.shape, np.float32))
     assert terminated.tolist() == [False, True] and rewards[1] < -100.0
     assert np.any(obs[1] != 0.0)
 

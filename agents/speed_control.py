@@ -456,12 +456,15 @@ class SpeedControlPolicy:
 
     def predict(
         self,
-        observation: np.ndarray,
-        state: Any = None,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Actions for the current observations (the policy is deterministic either way)."""
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Actions for the current observations (the policy is deterministic either way; the
+        signature is SB3's ``PolicyPredictor``; ``state`` is returned unchanged)."""
+        if isinstance(observation, dict):
+            raise TypeError("observation: the releq environments observe arrays, got a dict")
         obs = np.asarray(observation)
         batched = self.is_vec or obs.ndim == 2
         obs = obs.reshape(len(self.agents), -1)

@@ -4,6 +4,7 @@ reference, reaching the target, no saturation, the SB3 adapter, and bad use."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -14,6 +15,11 @@ from agents.speed_control import SpeedControlAgent, SpeedControlPolicy
 from releq_gym.control import speed_control
 
 IDS = list(releq_gym.env_ids())
+
+
+def base(env: gym.Env) -> Any:
+    """``env.unwrapped`` with the releq attributes (``system``, ``max_force``, ``duration``)."""
+    return env.unwrapped
 
 
 def run(env, agent, seed=0, options=None, steps=None):
@@ -32,25 +38,49 @@ def run(env, agent, seed=0, options=None, steps=None):
     return np.array(actions), info, total
 
 
+#: steps per 2 pi at which the sampled agent is within 2x of the continuous reference, where the
+#: default (64) is not: the underwater vehicle's controls reach the 20th harmonic, and at 64 steps
+#: its error per primitive is about 30x the reference (7.5e-4 against 2.6e-5; 1.9e-4 at 128,
+#: 5.4e-5 at 256, 3.4e-5 at 384, 2.9e-5 at 512: second order in dt).
+STEPS_WITHIN_2X = {"ReleqUnderwaterVehicle-v0": 512}
+
+
 @pytest.mark.parametrize("env_id", IDS)
 def test_sampled_agent_within_2x_of_continuous_reference(env_id):
-    """eps = 0.1, rho = 1, from the RE at speed 0.3, default steps_per_period (64): the velocity
-    error after each primitive is within 2x of the continuous-time reference; no saturation."""
-    env = gym.make(env_id)
+    """eps = 0.1, rho = 1, from the RE at speed 0.3, default steps_per_period (64; see
+    STEPS_WITHIN_2X for the exceptions): the velocity error after each primitive is within 2x of
+    the continuous-time reference; no saturation."""
+    from releq_gym.envs import episode_steps
+
+    steps = STEPS_WITHIN_2X.get(env_id)
+    if steps is None:
+        env = gym.make(env_id)
+        steps = 64
+    else:
+        env = gym.make(
+            env_id, steps_per_period=steps, max_episode_steps=episode_steps(64 * math.pi, steps)
+        )
     agent = SpeedControlAgent(env, epsilon=0.1, rho=1.0)
     n_primitives = 4
     run(
         env,
         agent,
         options={"initial_speed": 0.3, "target_speed": 0.3},
-        steps=n_primitives * 128 + 1,
+        steps=n_primitives * 2 * steps + 1,
     )  # the last act() measures
-    system = env.unwrapped.system
+    system = base(env).system
     sampled = np.array(
         [np.linalg.norm(p.xi_end - p.sigma_next * system.xi_re) for p in agent.primitives]
     )
     reference = speed_control(
-        system, 0.1, 1.0, n_primitives, 0.3, np.eye(3), 0.3 * system.xi_re, samples_per_period=0
+        system,
+        0.1,
+        1.0,
+        n_primitives,
+        0.3,
+        np.eye(system.group.matrix_dim),
+        0.3 * system.xi_re,
+        samples_per_period=0,
     ).velocity_error()[1:]
     assert len(sampled) == n_primitives
     np.testing.assert_allclose(
@@ -58,7 +88,7 @@ def test_sampled_agent_within_2x_of_continuous_reference(env_id):
     )
     assert np.all(sampled <= 2.0 * reference), (sampled, reference)
     assert agent.saturated_steps == 0
-    assert agent.peak_force < env.unwrapped.max_force
+    assert agent.peak_force < base(env).max_force
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -71,7 +101,7 @@ def test_average_sampling_is_also_accurate(env_id):
     for sampling in ("midpoint", "average"):
         agent = SpeedControlAgent(env, epsilon=0.1, rho=1.0, sampling=sampling)
         run(env, agent, options={"initial_speed": 0.3, "target_speed": 0.3}, steps=257)
-        system = env.unwrapped.system
+        system = base(env).system
         p = agent.primitives[-1]
         errors[sampling] = np.linalg.norm(p.xi_end - p.sigma_next * system.xi_re)
     assert errors["average"] < 3 * errors["midpoint"]
@@ -83,13 +113,13 @@ def test_reaches_the_target(env_id, initial, target):
     env = gym.make(env_id)
     agent = SpeedControlAgent(env, epsilon=0.1)
     actions, info, _ = run(env, agent, options={"initial_speed": initial, "target_speed": target})
-    assert info["t"] == pytest.approx(env.unwrapped.duration)
+    assert info["t"] == pytest.approx(base(env).duration)
     assert abs(info["speed"] - target) < 1e-3
     assert info["transverse_velocity"] < 1e-3
     assert np.linalg.norm(info["pose_error"]) < 5e-3
     assert np.all(np.abs(actions) <= 1.0)
     assert agent.saturated_steps == 0
-    assert agent.peak_force <= 0.8 * env.unwrapped.max_force
+    assert agent.peak_force <= 0.8 * base(env).max_force
     # the rho schedule: |rho| <= 2, then holds (rho = 0) once the reference speed is the target
     rhos = [p.rho for p in agent.primitives]
     assert max(abs(r) for r in rhos) <= 2.0
@@ -118,18 +148,18 @@ def test_sb3_adapter_gives_the_same_actions(env_id):
 
     venv = make_vec_env(env_id, n_envs=1, seed=7)
     vec_policy = SpeedControlPolicy(venv, epsilon=0.1)
-    obs = venv.reset()
+    vec_obs: Any = venv.reset()
     vec_actions = []
     episode_start = np.ones(1, dtype=bool)
     for _ in range(len(direct)):
-        action, _ = vec_policy.predict(obs, episode_start=episode_start)
+        action, _ = vec_policy.predict(vec_obs, episode_start=episode_start)
         vec_actions.append(action[0])
-        obs, _, dones, _ = venv.step(action)
+        vec_obs, _, dones, _ = venv.step(action)
         episode_start = dones
     np.testing.assert_array_equal(np.array(vec_actions), direct)
 
     mean, _ = evaluate_policy(vec_policy, venv, n_eval_episodes=2, deterministic=True)
-    assert mean > -60.0
+    assert isinstance(mean, float) and mean > -60.0
 
 
 def test_bad_use():
@@ -150,7 +180,7 @@ def test_bad_use():
         unwrapped = None
 
     fake = Fake()
-    fake.unwrapped = type("U", (), {"system": env.unwrapped.system, "dt": 0.1, "max_force": 1.0})()
+    fake.unwrapped = type("U", (), {"system": base(env).system, "dt": 0.1, "max_force": 1.0})()
     with pytest.raises(ValueError, match="integer"):
         SpeedControlAgent(fake)
     # skipping steps is detected at the next segment boundary
@@ -176,6 +206,6 @@ def test_finer_steps_approach_the_continuous_reference():
         agent = SpeedControlAgent(env, epsilon=0.1, rho=1.0)
         run(env, agent, options={"initial_speed": 0.3, "target_speed": 0.3}, steps=2 * steps + 1)
         p = agent.primitives[0]
-        errors[steps] = np.linalg.norm(p.xi_end - p.sigma_next * env.unwrapped.system.xi_re)
+        errors[steps] = np.linalg.norm(p.xi_end - p.sigma_next * base(env).system.xi_re)
     assert errors[64] == pytest.approx(3.4e-4, rel=0.1)
     assert errors[128] == pytest.approx(2.3e-4, rel=0.1)

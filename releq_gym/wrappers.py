@@ -427,81 +427,56 @@ def observation_noise_stds(size: float, groups: Mapping[str, float]) -> dict[str
     return out
 
 
-#: Keywords of the environments that are task settings, not physical parameters.
-_TASK_KEYWORDS = frozenset(
-    {
-        "render_mode", "steps_per_period", "substeps", "duration", "max_force", "initial_speed",
-        "target_speed", "perturbation", "reward_weights", "xi_limit", "pose_limit",
-        "max_episode_steps", "offset_limit", "parameters",
-    }
-)  # fmt: skip
-
-
 def physical_parameters(env: gym.Env[Any, Any]) -> dict[str, Any]:
-    """The physical keywords of a made environment with their values (those it was made with,
-    else the constructor's defaults): numbers or tuples of numbers, not task settings."""
-    import inspect
+    """The nominal physical keywords of a releq_gym environment (``env.unwrapped.
+    physical_parameters``: ``mass``, ``inertia``, ``arm`` of the planar body, ...).
 
-    made = dict(env.spec.kwargs) if env.spec is not None else {}
-    signature = inspect.signature(type(env.unwrapped).__init__)
-    out: dict[str, Any] = {}
-    for name, param in signature.parameters.items():
-        if name in _TASK_KEYWORDS or param.kind is not inspect.Parameter.KEYWORD_ONLY:
-            continue
-        value = made.get(name, param.default)
-        if _numeric(value):
-            out[name] = tuple(value) if isinstance(value, (list, tuple)) else value
-    return out
+    Raises:
+        TypeError: If the environment has none.
+    """
+    values = getattr(env.unwrapped, "physical_parameters", None)
+    if not isinstance(values, Mapping) or not hasattr(env.unwrapped, "set_parameters"):
+        raise TypeError(
+            f"env must be a releq_gym environment with physical parameters "
+            f"(physical_parameters and set_parameters), got {env}"
+        )
+    return {k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in values.items()}
 
 
 class RandomizedParameters(_Perturbation):
-    """Per-episode physical parameters: at each reset the world is re-made with drawn values.
+    """Per-episode physical parameters (domain randomisation) on a single environment.
 
-    For each physical keyword ``p`` of the environment's constructor (``mass``, ``inertia``,
-    ``arm`` of the planar body; ``inertia`` of the satellite; ...) with a relative half-width
-    ``w_p`` in ``widths``, every reset draws ``p_true = p_nominal * (1 + w_p u)``, ``u ~ U(-1, 1)``
-    (one ``u`` per component of a tuple), from the wrapper's generator, and re-makes the
-    environment with ``gym.make(id, **kwargs, p=p_true)`` (the keywords it was made with, so the
-    task is unchanged). ``info["parameters"]`` holds the true values of the episode.
+    For each physical keyword ``p`` with a relative half-width ``w_p`` in ``widths``, every reset
+    draws ``p_true = p_nominal * (1 + w_p u)``, ``u ~ U(-1, 1)`` (one ``u`` per component of a
+    tuple, in the order of ``widths``), from the wrapper's generator and simulates them through
+    the environment's ``set_parameters(**drawn)`` before resetting it. ``env.unwrapped.system``
+    stays the nominal system (the model the scripted and MPC agents use); ``info["parameters"]``
+    holds the simulated values of the episode.
 
-    The agents' model stays the nominal one: ``env.unwrapped`` is the environment made with the
-    nominal values (its ``system``, ``dt``, ``max_force``, read by the scripted and MPC agents when
-    they are built), while the episode runs in the re-made one. ``controller_state()`` of
-    ``env.unwrapped`` therefore does not follow the episode: read the state from ``info``.
-
-    All widths 0 (the default): the environment is never re-made and nothing changes. The
-    environment's own draws (initial and target speed) come from the reset seed as usual; a reset
-    without a seed seeds the re-made environment from the wrapper's generator.
-
-    This wrapper re-makes single environments; per-sub-environment parameters inside the batched
-    kernel are a keyword of the environments, not a wrapper.
+    All widths 0 (the default): ``set_parameters`` is never called and nothing changes.
+    Per-sub-environment parameters of the batched environment are not covered by this wrapper.
 
     Args:
-        env: A single environment made by ``gym.make`` of a registered id.
+        env: A single releq_gym environment (with ``physical_parameters`` / ``set_parameters``).
         widths: ``{keyword: relative half-width in [0, 1)}``.
 
     Raises:
         ValueError: For a keyword that is not a physical parameter of the environment, or a
             width that is negative, not finite or ``>= 1``.
-        TypeError: If ``env`` was not made by ``gym.make`` (no ``spec``).
+        TypeError: If the environment has no physical parameters.
     """
 
     _tag = _TAGS["Parameters"]
 
     def __init__(self, env: gym.Env[Any, Any], widths: Mapping[str, float] | None = None) -> None:
         super().__init__(env)
-        spec = env.spec
-        if spec is None:
-            raise TypeError("env must be made by gym.make (RandomizedParameters re-makes it)")
-        self._spec = spec
-        self._kwargs = dict(spec.kwargs)
-        self._nominal_env = env
         physical = physical_parameters(env)
+        name_of_env = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
         self.widths: dict[str, float] = {}
         for name, width in dict(widths or {}).items():
             if name not in physical:
                 raise ValueError(
-                    f"widths: {name!r} is not a physical parameter of {spec.id}; "
+                    f"widths: {name!r} is not a physical parameter of {name_of_env}; "
                     f"known: {', '.join(sorted(physical))}"
                 )
             w = nonnegative(f"widths[{name!r}]", width)
@@ -514,9 +489,9 @@ class RandomizedParameters(_Perturbation):
         self.parameters: dict[str, Any] = dict(self.nominal)
 
     @property
-    def unwrapped(self) -> gym.Env[Any, Any]:
-        """The environment with the nominal parameters (the agents' model)."""
-        return self._nominal_env.unwrapped
+    def active(self) -> bool:
+        """Whether some width is positive."""
+        return any(self.widths.values())
 
     def _draw(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
@@ -532,41 +507,9 @@ class RandomizedParameters(_Perturbation):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
-        if not any(self.widths.values()):
+        if not self.active:
             return self.env.reset(seed=seed, options=options)
         self._reseed(seed)
         self.parameters = self._draw()
-        world = gym.make(self._spec.id, **{**self._kwargs, **self.parameters})
-        if self.env is not self._nominal_env:
-            self.env.close()
-        self.env = world
-        if seed is None:
-            seed = int(self.rng.integers(0, 2**31 - 1))
-        obs, info = self.env.reset(seed=seed, options=options)
-        info = dict(info)
-        info["parameters"] = dict(self.parameters)
-        return obs, info
-
-    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        if any(self.widths.values()):
-            info = dict(info)
-            info["parameters"] = dict(self.parameters)
-        return obs, reward, terminated, truncated, info
-
-    def close(self) -> None:
-        if self.env is not self._nominal_env:
-            self.env.close()
-        self._nominal_env.close()
-
-
-def _numeric(value: Any) -> bool:
-    if isinstance(value, bool):
-        return False
-    if isinstance(value, (int, float)):
-        return True
-    return (
-        isinstance(value, (tuple, list))
-        and len(value) > 0
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    )
+        self.env.unwrapped.set_parameters(**self.parameters)  # type: ignore[attr-defined]
+        return self.env.reset(seed=seed, options=options)

@@ -9,8 +9,8 @@ Cases:
 
 * the planar body of issue 15 (``mass=2, inertia=0.5, arm=0.3``), ``0.2 -> 0.45`` at
   ``eps = 0.1``, ``max_force`` 0.5 and 0.2, ``duration = 512 pi``;
-* the standard planar body and satellite (default keywords), ``0.2 -> 0.4`` (the default
-  duration ``64 pi``).
+* every registered id with its default keywords, ``0.2 -> 0.4`` (the default duration
+  ``64 pi``).
 
 Agents: the scripted agent ignoring the bound (``respect_bound=False``: the environment clips),
 respecting it with ``mode="fixed"`` (``eps = 0.1``, ``rho`` shrunk under the bound) and with
@@ -33,7 +33,7 @@ from typing import Any
 
 import gymnasium as gym
 
-import releq_gym  # noqa: F401 - registers the ids
+import releq_gym
 from agents.evaluation import run_episode
 from agents.io import atomic_write_text
 from agents.speed_control import SpeedControlAgent
@@ -53,8 +53,9 @@ CASES: list[tuple[str, str, dict[str, Any], dict[str, float]]] = [
         {**ISSUE_PLANAR, "max_force": 0.2, "duration": 512 * math.pi},
         {"initial_speed": 0.2, "target_speed": 0.45},
     ),
-    ("planar, standard", "ReleqPlanarBody-v0", {}, {"initial_speed": 0.2, "target_speed": 0.4}),
-    ("satellite, standard", "ReleqSatellite-v0", {}, {"initial_speed": 0.2, "target_speed": 0.4}),
+] + [
+    (f"{env_id}, standard", env_id, {}, {"initial_speed": 0.2, "target_speed": 0.4})
+    for env_id in releq_gym.env_ids()
 ]
 AGENTS: list[tuple[str, dict[str, Any]]] = [
     ("ignore bound", {"respect_bound": False}),
@@ -124,9 +125,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     names = [name for name, _ in AGENTS] + (["mpc"] if args.mpc else [])
     rows = []
+    failures: list[str] = []
     for case, env_id, env_kwargs, options in CASES:
         for name in names:
-            record = measure(env_id, env_kwargs, options, name)
+            try:
+                record = measure(env_id, env_kwargs, options, name)
+            except (RuntimeError, ValueError, NotImplementedError) as error:
+                failures.append(
+                    f"- {case}, {name}: {type(error).__name__}: {' '.join(str(error).split())[:200]}"
+                )
+                print(failures[-1], file=sys.stderr)
+                continue
             rows.append((case, name, record))
             print(f"{case:40s} {name:13s} t={record['time_to_target']:.1f}", file=sys.stderr)
     text = (
@@ -137,7 +146,9 @@ def main(argv: list[str] | None = None) -> int:
         "them); 'infeasible primitives' those with no admissible (eps, rho) under "
         "0.9 max_force. Issue cases run for 512 pi (MPC: 64 pi), the standard ones for the "
         "default 64 pi. MPC: agents.mpc.MPCAgent with its default settings (its peak is the "
-        "applied force; '-': not an MPC figure).\n\n" + table(rows)
+        "applied force; '-': not an MPC figure).\n\n"
+        + table(rows)
+        + ("\nFailed (no row):\n\n" + "\n".join(failures) + "\n" if failures else "")
     )
     atomic_write_text(args.out, text)
     print(text)

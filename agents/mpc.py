@@ -8,7 +8,8 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
       symbolically from ``system.inertia``, ``system.B`` and the group's ``ad`` (``ad`` is linear in
       ``xi``, so ``ad(xi) = sum_i xi_i ad(e_i)`` with the numeric ``group.ad(e_i)``).
     * Configuration (documented local reduction): the pose error ``h = g_ref^{-1} g`` as a full
-      ``3 x 3`` matrix (rotation matrix on SO(3), homogeneous matrix on SE(2)) with eq. (1),
+      ``k x k`` matrix (3 x 3 rotation matrix on SO(3), homogeneous 3 x 3 on SE(2), 4 x 4 on
+      SE(3)) with eq. (1),
       ``h_dot = h hat(xi)``. The environment's pose error is the class of ``h`` modulo
       ``exp(s xi_re)`` on the left, so it does not matter whether ``g_ref`` stays fixed (as in
       the environments) or moves along the relative equilibrium, ``g_ref(0) exp(s(t) xi_re)``:
@@ -18,7 +19,10 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
     * Transverse pose error: :func:`releq_gym.mechanics.pose.pose_cost`, the smooth surrogate with
       the same second-order term as the environment's ``|pose error|^2`` (the one pose error of
       :mod:`releq_gym.mechanics.pose`; the same function builds the NumPy and the CasADi cost):
-      SO(3): ``|h^T e3 - e3|^2 = 2 (1 - cos tilt)``; SE(2): ``2 (1 - cos heading) + offset^2``.
+      SO(3): ``|h^T e3 - e3|^2 = 2 (1 - cos tilt)``; SE(2): ``2 (1 - cos heading) + offset^2``;
+      SE(3) (``xi_re = e4``): ``3 - tr R_h + h_13^2 + h_23^2``. For an ``xi_re`` off the axis the
+      environment already simulates the system in the frame where it lies on the axis
+      (``env.unwrapped.system``), which is the system the model is built from.
     * Discretisation: direct multiple shooting on a grid of ``steps_per_interval`` environment
       control steps (piecewise-constant action per interval, a coarser grid than the environment
       when ``steps_per_interval > 1``), each environment step integrated with ``rk4_substeps``
@@ -299,7 +303,8 @@ class _Model:
         self.system = system
         self.n = system.n
         self.m = system.m
-        self.nx = self.n + 9
+        self.k = k = system.group.matrix_dim
+        self.nx = self.n + k * k
         self.dt = float(dt)
         self.spi = int(config["steps_per_interval"])
         self.N = int(config["horizon"])
@@ -321,17 +326,17 @@ class _Model:
         a = ca.SX.sym("a", m)
         target = ca.SX.sym("target")
         xi = x[:n]
-        h = ca.reshape(x[n:], 3, 3)  # column-major storage of the 3x3 matrix
+        h = ca.reshape(x[n:], k, k)  # column-major storage of the k x k matrix
         ad_xi: Any = sum(xi[i] * ca.DM(ad_basis[i]) for i in range(n))
         hat_xi: Any = sum(xi[i] * ca.DM(hat_basis[i]) for i in range(n))
         xi_dot = ca.mtimes(Iinv, ca.mtimes(ad_xi.T, ca.mtimes(I, xi))) + ca.mtimes(Bf, a)
         h_dot = ca.mtimes(h, hat_xi)
-        f = ca.Function("f", [x, a], [ca.vertcat(xi_dot, ca.reshape(h_dot, 9, 1))])
+        f = ca.Function("f", [x, a], [ca.vertcat(xi_dot, ca.reshape(h_dot, k * k, 1))])
         self.f = f  # continuous-time right-hand side of (3) and (1)
 
         speed = ca.dot(ca.DM(speed_row), xi)
         transverse = xi - speed * ca.DM(xi_re)
-        hs = ca.reshape(x[n:], 3, 3)
+        hs = ca.reshape(x[n:], k, k)
         pose = pose_cost(system.group, system.xi_re, hs)
         w = self.weights
         state_cost = (
@@ -591,7 +596,8 @@ class MPCAgent:
         """``(x0, target)``: ``x0 = (xi, vec(g_ref^{-1} g))`` (column-major) from ``info``."""
         xi = np.asarray(info["xi"], dtype=float).reshape(-1)
         g = np.asarray(info["g"], dtype=float)
-        g_ref = np.asarray(info.get("g_ref", np.eye(3)), dtype=float)
+        k = self.system.group.matrix_dim
+        g_ref = np.asarray(info.get("g_ref", np.eye(k)), dtype=float)
         h = self.system.group.inverse(g_ref) @ g
         return np.concatenate([xi, h.reshape(-1, order="F")]), float(info["target_speed"])
 

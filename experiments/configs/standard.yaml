@@ -15,7 +15,10 @@
 #   releq benchmark --config experiments/configs/standard.yaml --out experiments/results/standard --jobs 2
 name: standard
 description: "the published benchmark: 5 PPO seeds x 500k steps, 20 test episodes, ~29 min on 2 cores"
-envs: [ReleqPlanarBody-v0, ReleqSatellite-v0]
+# ReleqUnderwaterVehicle-v0 (added with the third system) is in the grid too; its cells are not in
+# the measured times above (PPO there uses the satellite's tuned entry of ppo.yml, not searched yet),
+# so the whole grid now takes about 1.5x the time above.
+envs: [ReleqPlanarBody-v0, ReleqSatellite-v0, ReleqUnderwaterVehicle-v0]
 env_kwargs: {}
 evaluation: {episodes: 20, seed: 0}
 agents:

@@ -50,3 +50,21 @@ ReleqSatellite-v0:
   n_epochs: 10
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-2.9879, net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.ReLU)"
+
+# ReleqUnderwaterVehicle-v0: not searched; a copy of the satellite's tuned entry above (the other
+# intermediate-axis-like instability; same task, reward and speed range), as a starting point.
+ReleqUnderwaterVehicle-v0:
+  n_timesteps: !!float 5e5
+  policy: MlpPolicy
+  n_envs: 8
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 1024
+  batch_size: 128
+  gamma: 0.9995
+  gae_lambda: 0.99
+  learning_rate: !!float 5.499e-5
+  clip_range: 0.2
+  ent_coef: !!float 1.723e-6
+  n_epochs: 10
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-2.9879, net_arch=dict(pi=[128, 128], vf=[128, 128]), activation_fn=nn.ReLU)"

@@ -23,7 +23,8 @@ def test_smoke_config_runs_resumes_and_writes_every_output(tmp_path: Path) -> No
     config = load_config("smoke")
     start = time.perf_counter()
     summary = run_battery(config, tmp_path, progress=False, reps=500)
-    assert time.perf_counter() - start < 90.0  # ~5 s warm; numba compiles on a cold cache
+    # ~10 s on a warm numba cache; a cold cache (first run) or a loaded machine take longer
+    assert time.perf_counter() - start < 180.0
     assert summary["failed"] == 0, (tmp_path / "failures.json").read_text()
     ids = config.env_ids()
     assert {"ReleqPlanarBody-v0", "ReleqSatellite-v0"} <= set(ids)

@@ -31,6 +31,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument(
+        "--backend",
+        default="local",
+        help="local (a process pool of --jobs) or ray (each cell a Ray task), as the benchmark's",
+    )
+    parser.add_argument(
+        "--address", default=None, help="with --backend ray: auto, host:port or ray://host:port"
+    )
+    parser.add_argument(
         "--list-configs", action="store_true", help="print the packaged configurations and exit"
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -66,6 +74,8 @@ def run_from_args(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         progress=not args.no_progress,
         report_only=getattr(args, "report_only", False),
+        backend=getattr(args, "backend", "local"),
+        address=getattr(args, "address", None),
     )
     print(
         f"robustness {config.name}: {summary['cells']} cells ({summary['ran']} run, "

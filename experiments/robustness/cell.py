@@ -25,7 +25,7 @@ from agents.registry import make_agent
 
 from .config import CellSpec
 
-__all__ = ["execute_cell", "make_cell_env", "success"]
+__all__ = ["execute_cell", "make_cell_env", "run_cell", "success"]
 
 
 def make_cell_env(spec: CellSpec) -> gym.Env[Any, Any]:
@@ -149,6 +149,12 @@ def execute_cell(spec: CellSpec, out: str | os.PathLike[str], tolerance: float) 
     }
     atomic_write_text(file, json.dumps(record, indent=1, default=_json_default, allow_nan=True))
     return str(file)
+
+
+def run_cell(spec: CellSpec, out: str | os.PathLike[str], threads: int = 1) -> str:
+    """:func:`execute_cell` with the cell's own success tolerance, in the form the benchmark's
+    backends call (``function(cell, out, threads)``; trained agents use one torch thread)."""
+    return execute_cell(spec, out, spec.success_tolerance)
 
 
 def _json_default(value: Any) -> Any:

@@ -272,6 +272,9 @@ class CellSpec:
     episodes: int
     seed: int
     models: tuple[str, ...] = ()
+    #: Only for the per-episode ``success`` flag of the cell file (not part of the fingerprint:
+    #: the tables recompute success from the episodes with the configuration's tolerance).
+    success_tolerance: float = 0.01
 
     @property
     def size_label(self) -> str:

@@ -1,6 +1,7 @@
 """The battery's driver: the cells to run, resume, a local process pool, then the tables.
 
-Resume: a cell whose result file exists with the same fingerprint (agent, id, perturbation, size,
+The cells run on the benchmark's backends (:func:`experiments.benchmark.backends.run_cells`:
+this process, a local process pool, or Ray). Resume: a cell whose result file exists with the same fingerprint (agent, id, perturbation, size,
 keywords, episodes, seed, models) is skipped; any other cell is run (again). Only the driver writes
 the files outside ``cells/`` (``config.yaml``, ``run.json``, the tables and plots), each
 atomically.
@@ -8,6 +9,7 @@ atomically.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
@@ -21,7 +23,7 @@ import yaml
 from agents.errors import ConfigError
 from agents.io import atomic_write_text, read_json
 
-from .cell import execute_cell
+from .cell import run_cell
 from .config import CellSpec, RobustnessConfig
 
 __all__ = ["pending_cells", "run_battery"]
@@ -58,6 +60,8 @@ def run_battery(
     progress: bool = True,
     reps: int = 10_000,
     report_only: bool = False,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[str, Any]:
     """Run every pending cell of ``config`` into ``out`` and write the tables and plots.
 
@@ -70,16 +74,23 @@ def run_battery(
         progress: Show a progress bar on stderr.
         reps: Bootstrap replicates of the intervals.
         report_only: Run nothing; write the tables and plots from the cells already done.
+        backend: ``local`` (a process pool of ``jobs``) or ``ray`` (each cell a Ray task; see
+            :mod:`experiments.benchmark.backends`, the benchmark's backends).
+        address: A Ray cluster to join (``auto``, ``host:port``, ``ray://host:port``).
 
     Returns:
         ``{"cells", "ran", "skipped", "failed", "seconds"}``; the failures are also in
         ``failures.json``.
 
     Raises:
-        ConfigError: For an invalid ``jobs`` or unknown ids.
+        ConfigError: For an invalid ``jobs``, unknown ids, an unknown backend, a missing Ray or an
+            unreachable ``address``.
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError(f"--jobs must be a positive integer, got {jobs!r}")
+    from experiments.benchmark.backends import check_backend
+
+    check_backend(backend, address)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     base = Path(root) if root is not None else _runs_root(config)
@@ -95,7 +106,7 @@ def run_battery(
     atomic_write_text(out / "config.yaml", yaml.safe_dump(config.raw, sort_keys=False))
     start = time.perf_counter()
     failures: dict[str, str] = {}
-    _run(todo, out, config.success_tolerance, jobs, progress, failures)
+    _run(todo, out, config.success_tolerance, jobs, progress, failures, backend, address)
     seconds = time.perf_counter() - start
     from agents.provenance import environment_info
 
@@ -139,12 +150,18 @@ def _run(
     jobs: int,
     show: bool,
     failures: dict[str, str],
+    backend: str = "local",
+    address: str | None = None,
 ) -> None:
-    if not todo:
-        return
     from agents.progress import progress_bar
+    from experiments.benchmark.backends import run_cells
 
-    with progress_bar(enabled=show and sys.stderr.isatty()) as bar:
+    # the cheap agents first: an interrupted run has their whole grid
+    ordered = [
+        dataclasses.replace(spec, success_tolerance=tolerance)
+        for spec in sorted(todo, key=lambda s: s.agent.name == "mpc")
+    ]
+    with progress_bar(enabled=show and bool(todo) and sys.stderr.isatty()) as bar:
         task = bar.add_task("robustness cells", total=len(todo))
 
         def done(spec: CellSpec, error: BaseException | None) -> None:
@@ -152,27 +169,6 @@ def _run(
                 failures[_key(spec)] = f"{type(error).__name__}: {error}"
             bar.advance(task)
 
-        if jobs == 1:
-            for spec in todo:
-                try:
-                    execute_cell(spec, out, tolerance)
-                except Exception as error:  # noqa: BLE001 - recorded, the grid goes on
-                    done(spec, error)
-                else:
-                    done(spec, None)
-            return
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            # the cheap agents first: an interrupted run has their whole grid
-            ordered = sorted(todo, key=lambda s: s.agent.name == "mpc")
-            futures = {pool.submit(execute_cell, s, str(out), tolerance): s for s in ordered}
-            for future in as_completed(futures):
-                try:
-                    future.result()
-                except Exception as error:  # noqa: BLE001 - recorded
-                    done(futures[future], error)
-                else:
-                    done(futures[future], None)
+        run_cells(
+            ordered, out, done, backend=backend, jobs=jobs, address=address, function=run_cell
+        )

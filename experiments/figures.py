@@ -14,6 +14,15 @@ package's ``experiments/results/figures/``, :func:`experiments.data.packaged_pat
   50 primitives (speed 0.2 -> 0.7). Left: the angular velocity components against time; right: the
   tilt of the spin axis from the reference axis and the velocity error ``|xi - sigma_k xi_re|`` at
   the primitive boundaries (log scale).
+* ``fig4_vehicle_reference.png`` / ``fig4_vehicle_env.png`` (the same figure for the third system,
+  ``ReleqUnderwaterVehicle-v0``): the underwater vehicle (SE(3), default ``inertia`` and
+  ``masses``), ``xi_re = e4`` (surge), ``eps = 0.1``, ``rho = 1``, ``xi(0) = 0.2 e4``,
+  ``g0 = g(0)``, :data:`VEHICLE_PRIMITIVES` primitives (surge speed 0.2 -> 0.4, the default speed
+  range). Left: the surge speed ``v1`` against time with the reference speeds ``sigma_k`` of the
+  primitives; middle: the transverse errors (the norm of the transverse velocity
+  ``|xi - v1 e4|``, of the pose error ``pose_error(g)`` of :mod:`releq_gym.mechanics.pose`, and
+  ``|xi - sigma_k xi_re|`` at the primitive boundaries, log scale); right: the 3-D path of the
+  body's centre with its long axis drawn at equidistant instants.
 
 "reference" = :func:`releq_gym.control.speed_control` (adaptive ODE solver, ``rtol = 1e-11``);
 "env" = the scripted :class:`agents.speed_control.SpeedControlAgent` with the same ``eps`` and
@@ -41,9 +50,12 @@ import releq_gym  # noqa: E402,F401
 from agents.io import atomic_savefig  # noqa: E402
 from agents.speed_control import SpeedControlAgent  # noqa: E402
 from releq_gym.control import speed_control  # noqa: E402
-from releq_gym.systems import planar_body, satellite  # noqa: E402
+from releq_gym.mechanics.pose import pose_error  # noqa: E402
+from releq_gym.systems import planar_body, satellite, underwater_vehicle  # noqa: E402
 
 N_PRIMITIVES = 50
+#: Primitives of Fig. 4 (at most ``--primitives``): 0.2 -> 0.4 at ``eps = 0.1``, ``rho = 1``.
+VEHICLE_PRIMITIVES = 20
 EPS = 0.1
 
 
@@ -61,7 +73,8 @@ class Run:
 
 
 def reference_run(system, rho: float, sigma0: float, xi0: np.ndarray, n: int) -> Run:  # noqa: ANN001
-    result = speed_control(system, EPS, rho, n, sigma0, np.eye(3), xi0, rtol=1e-11, atol=1e-12)
+    g0 = np.eye(system.group.matrix_dim)
+    result = speed_control(system, EPS, rho, n, sigma0, g0, xi0, rtol=1e-11, atol=1e-12)
     tr = result.trajectory
     return Run(tr.t, tr.g, tr.xi, result.t, result.sigma, result.xi, "continuous-time reference")
 
@@ -169,6 +182,48 @@ def figure3(run: Run, path: Path, xi_re: np.ndarray) -> None:
     plt.close(fig)
 
 
+def figure4(run: Run, path: Path, system) -> None:  # noqa: ANN001
+    xi_re = system.xi_re
+    fig = plt.figure(figsize=(15, 4.8))
+    ax = fig.add_subplot(1, 3, 1)
+    speed = run.xi @ np.linalg.inv(system.basis)[-1]
+    ax.plot(run.t, speed, lw=1.0, label="surge speed v1 (along xi_re)")
+    ax.plot(run.tb, run.sigma, "k.", ms=4, label="sigma_k (reference speed)")
+    ax.set_xlabel("t")
+    ax.set_title("speed along xi_re")
+    ax.legend()
+    bx = fig.add_subplot(1, 3, 2)
+    transverse = np.linalg.norm(run.xi - speed[:, None] * xi_re, axis=1)
+    pose = np.array([np.linalg.norm(pose_error(system.group, xi_re, g)) for g in run.g])
+    bx.semilogy(run.t, np.maximum(transverse, 1e-9), lw=0.8, label="|xi - v1 e4| (transverse)")
+    bx.semilogy(run.t, np.maximum(pose, 1e-9), lw=0.8, label="|pose error| (attitude, offset)")
+    bx.semilogy(
+        run.tb[1:],
+        np.maximum(velocity_errors(run, xi_re)[1:], 1e-12),
+        "o",
+        ms=3,
+        label="|xi - sigma_k xi_re| after each primitive",
+    )
+    bx.set_xlabel("t")
+    bx.set_title("transverse errors")
+    bx.legend(fontsize=8)
+    cx = fig.add_subplot(1, 3, 3, projection="3d")
+    p = run.g[:, :3, 3]
+    cx.plot(p[:, 0], p[:, 1], p[:, 2], ":", color="k", lw=1.0, label="centre")
+    size = 0.03 * max(float(np.ptp(p[:, 0])), 1.0)
+    for k in np.linspace(0, len(run.t) - 1, 12).astype(int):
+        tip = p[k] + size * run.g[k, :3, 0]
+        cx.plot([p[k, 0], tip[0]], [p[k, 1], tip[1]], [p[k, 2], tip[2]], color="tab:red", lw=2)
+    cx.set_xlabel("x (along xi_re)")
+    cx.set_ylabel("y")
+    cx.set_zlabel("z")
+    cx.set_title("3-D path and the long axis")
+    fig.suptitle(f"Fig. 4: underwater vehicle, eps = 0.1, rho = 1, xi(0) = 0.2 e4 -- {run.label}")
+    fig.tight_layout()
+    atomic_savefig(fig, path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--primitives", type=int, default=N_PRIMITIVES)
@@ -211,6 +266,21 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"  {run.label}: final speed {sat.speed(run.xib[-1]):.6f} (sigma {run.sigma[-1]:.4f}); "
             f"velocity error per primitive: first {e[0]:.2e}, max {e.max():.2e} -> {name}"
+        )
+
+    vehicle = underwater_vehicle()
+    nv = min(n, VEHICLE_PRIMITIVES)
+    print("Fig. 4 (underwater vehicle):")
+    for run, name in (
+        (reference_run(vehicle, 1.0, 0.2, 0.2 * vehicle.xi_re, nv), "fig4_vehicle_reference.png"),
+        (env_run("ReleqUnderwaterVehicle-v0", 1.0, 0.2, nv), "fig4_vehicle_env.png"),
+    ):
+        figure4(run, args.out / name, vehicle)
+        e = velocity_errors(run, vehicle.xi_re)[1:]
+        print(
+            f"  {run.label}: final speed {vehicle.speed(run.xib[-1]):.6f} "
+            f"(sigma {run.sigma[-1]:.4f}); velocity error per primitive: first {e[0]:.2e}, "
+            f"max {e.max():.2e} -> {name}"
         )
     return 0
 

@@ -12,7 +12,9 @@ same numbers bit for bit.
 Modules, one topic each (this module documents the task and re-exports their names):
 
 * :mod:`releq_gym.envs.layout` -- the state row, parameter vector, observation and ``info`` layout;
-* :mod:`releq_gym.envs.task_kernels` -- the compiled kernels ``task_step`` and ``task_reset``;
+* :mod:`releq_gym.envs.task_kernels` -- the compiled kernels ``task_step`` and ``task_reset``
+  (``n = 3``: SE(2), SO(3)); :mod:`releq_gym.envs.task_kernels_se3` -- their SE(3) twins
+  (``n = 6``, ``m = 5``); :class:`TaskConfig` picks the pair by ``group.kernel_code``;
 * :mod:`releq_gym.envs.config` -- :class:`TaskConfig`: defaults, validation, limits, reset draws;
 * :mod:`releq_gym.envs.info` -- the ``info`` dicts (single, batched, per sub-environment);
 * :mod:`releq_gym.mechanics.pose` -- the pose error's NumPy reference.
@@ -60,6 +62,12 @@ modulo right multiplication would change with the unobserved along-track coordin
   vector is ``theta (a_2, -a_1) / sin(theta)`` with ``theta = atan2(|(a_1, a_2)|, a_3)`` the tilt
   angle, i.e. the rotation vector taking ``a`` to the body's ``e3``. To first order both are the
   first two components of ``log(g_ref^{-1} g)``.
+* SE(3), ``xi_re = e4`` (translation along the body's first axis): the rotation vector
+  ``log(R_h)`` and the lateral offsets ``(h_13, h_23)`` (five components).
+* Any other ``xi_re`` that a rotation ``c`` takes onto the axis (every direction on SO(3), a pure
+  translation on SE(2)/SE(3)): the environment simulates ``system.in_body_frame(c)``, in which
+  ``xi_re`` lies on the axis, so the formulas above apply (the class modulo ``exp(s xi_re)`` in the
+  user's frame, exactly); :func:`releq_gym.mechanics.pose.axis_frame`.
 """
 
 from __future__ import annotations

@@ -49,11 +49,14 @@ def test_report_ratios_and_overhead() -> None:
         },
     }
     text = scaling.to_markdown(results)
+    assert "machine was shared" not in text  # load 2.0 on 2 CPUs
+    results["load_after"] = 5.0
+    assert "load average up to 5.0 on 2 usable CPUs" in scaling.to_markdown(results)
     assert "Test CPU 9000" in text and "## `smoke` (10 cells)" in text
-    assert "| local | 1 | 20.0 | 18.0 | 9.0 | 0.50 | 1.00 | - |" in text
-    assert "| local | 2 | 12.0 | 10.0 | 10.0 | 1.00 | 1.67 | - |" in text
-    assert "| ray | 1 | 30.0 | 28.0 | 14.0 | 0.50 | 0.67 | 1.50 |" in text  # 20/30, 30/20
-    assert "| ray | 2 | 15.0 | 13.0 | 13.0 | 1.00 | 1.33 | 1.25 |" in text  # 20/15, 15/12
+    assert "| local | 1 | 20.0 | 20.0 | 18.0 | 9.0 | 0.50 | 1.00 | - |" in text
+    assert "| local | 2 | 12.0 | 12.0 | 10.0 | 10.0 | 1.00 | 1.67 | - |" in text
+    assert "| ray | 1 | 30.0 | 30.0 | 28.0 | 14.0 | 0.50 | 0.67 | 1.50 |" in text  # 20/30, 30/20
+    assert "| ray | 2 | 15.0 | 15.0 | 13.0 | 13.0 | 1.00 | 1.33 | 1.25 |" in text  # 20/15, 15/12
     # (30 - 20) / 10 cells; without the 4 s start/stop: 0.6 s
     assert (
         "overhead per cell at 1 worker: 1.00 s of wall time; without the instance's start and "

@@ -142,24 +142,33 @@ def to_markdown(results: dict[str, Any]) -> str:
         "--out NEW --jobs W --backend B` command (interpreter start, imports, every cell, the "
         f"tables), median of {results['repeats']}; the same cells, computed from scratch.",
         f"- Starting and stopping a local Ray instance alone: {start_stop:.1f} s (median of 2).",
-        "",
     ]
+    usable = machine["affinity"] or machine["cpu_count"] or 1
+    load = max(results["load_before"] or 0.0, results["load_after"] or 0.0)
+    if load > usable:
+        lines.append(
+            f"- The machine was shared: load average up to {load:.1f} on {usable} usable CPUs. "
+            "The cells obtained the parallelism in the column CPUs busy; speed-ups are bounded "
+            "by it, not by the backends, and differences smaller than the spread between "
+            "repeats are noise."
+        )
+    lines.append("")
     for config, rows in results["configs"].items():
         base = _row(rows, "local", 1)["wall_seconds"]
         cells = rows[0]["cells"]
         lines += [
             f"## `{config}` ({cells} cells)",
             "",
-            "| backend | workers | wall s | in-session s | cell CPU s | CPUs busy | "
-            "speed-up vs local x1 "
-            "| ray / local |",
-            "|---|---|---|---|---|---|---|---|",
+            "| backend | workers | wall s | repeats s | in-session s | cell CPU s | CPUs busy | "
+            "speed-up vs local x1 | ray / local |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
         for row in rows:
             local = _row(rows, "local", row["workers"])["wall_seconds"]
             ratio = f"{row['wall_seconds'] / local:.2f}" if row["backend"] == "ray" else "-"
             lines.append(
                 f"| {row['backend']} | {row['workers']} | {row['wall_seconds']:.1f} | "
+                f"{', '.join(f'{x:.1f}' for x in row['samples'])} | "
                 f"{row['session_seconds']:.1f} | {row['cpu_seconds']:.1f} | "
                 f"{row['cpu_seconds'] / row['session_seconds']:.2f} | "
                 f"{base / row['wall_seconds']:.2f} | {ratio} |"
@@ -193,15 +202,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--markdown", type=Path, default=DEFAULT_MARKDOWN)
     parser.add_argument("--json", type=Path, default=None, help="also write the raw results")
+    parser.add_argument(
+        "--from-json", type=Path, default=None, help="only rewrite the report from saved results"
+    )
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
     from agents.io import atomic_write_text
 
-    results = measure(args.configs, repeats=args.repeats)
+    if args.from_json is not None:
+        results = json.loads(args.from_json.read_text())
+    else:
+        results = measure(args.configs, repeats=args.repeats)
     text = to_markdown(results)
     atomic_write_text(args.markdown, text)
-    if args.json is not None:
+    if args.json is not None and args.from_json is None:
         atomic_write_text(args.json, json.dumps(results, indent=1, default=str))
     print(text)
     return 0

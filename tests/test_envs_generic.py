@@ -260,3 +260,21 @@ def test_zero_and_random_baselines_run(env_id, agent):
         steps += 1
         done = te or tr
     assert steps == 60 and math.isfinite(total) and total <= 0.0
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_scripted_agent_changes_the_speed_on_user_defined_systems(name):
+    """The scripted agent (agents/speed_control.py, unchanged) through the generic env: two
+    primitives (8 pi) change the speed by 2 eps^2 rho_max = 0.04 within 1e-3."""
+    from agents.speed_control import SpeedControlAgent
+
+    env = _make(name, duration=8 * math.pi, initial_speed=0.25, target_speed=0.29)
+    agent = SpeedControlAgent(env, epsilon=0.1)
+    obs, info = env.reset(seed=0)
+    agent.reset(obs, info)
+    done = False
+    while not done:
+        obs, _, te, tr, info = env.step(agent.act(obs, info))
+        done = te or tr
+    assert not te and abs(info["speed"] - 0.29) < 2e-3
+    assert np.linalg.norm(info["pose_error"]) < 0.05

@@ -278,3 +278,37 @@ def test_scripted_agent_changes_the_speed_on_user_defined_systems(name):
         done = te or tr
     assert not te and abs(info["speed"] - 0.29) < 2e-3
     assert np.linalg.norm(info["pose_error"]) < 0.05
+
+
+def test_info_builders_follow_the_table_of_any_layout():
+    """The layout-generic row_info (a dict literal), batched_info and row_infos hold exactly the
+    keys, columns and shapes of TaskLayout.info_fields (here n = 6, m = 5, 4x4)."""
+    from releq_gym.envs.info import batched_info, make_row_info, row_infos
+
+    lay = lay_module.task_layout(6, 5, 4)
+    fields = lay.info_fields()
+    state = np.random.default_rng(0).normal(size=(6, lay.state_width))
+    state[:, lay.col_diverged] = [0.0, 1.0, 0.0, 1.0, 0.0, 0.0]
+    dt = 0.25
+    one = make_row_info(lay)
+    batched = batched_info(state, dt, lay)
+    every = row_infos(state, dt, layout=lay)
+    few = row_infos(state, dt, [4, 1], layout=lay)
+    for i in range(6):
+        info, values = one(state[i], dt)
+        assert values == state[i].tolist()
+        assert tuple(info) == lay_module.INFO_KEYS == tuple(every[i]) == tuple(few[0])
+        for key, col, shape, kind in fields:
+            size = math.prod(shape)
+            if kind == "array":
+                expected = state[i, col : col + size].reshape(shape)
+            elif kind == "bool":
+                expected = state[i, col] != 0.0
+            elif kind == "time":
+                expected = state[i, col] * dt
+            else:
+                expected = state[i, col]
+            for got in (info[key], every[i][key], batched[key][i]):
+                np.testing.assert_array_equal(got, expected)
+                assert np.shape(got) == shape
+            assert type(info[key]) is type(every[i][key])

@@ -70,25 +70,40 @@ def _fields_of(layout: TaskLayout) -> tuple[Field, ...]:
 
 
 class LayoutRowInfo:
-    """:func:`row_info` for any layout, built from its table (a picklable callable)."""
+    """:func:`row_info` for any layout (a picklable callable): the same dict literal with the
+    layout's slices and columns (``tests/test_envs_api.py`` checks it against the table)."""
 
     def __init__(self, layout: TaskLayout) -> None:
-        self.layout = layout
-        self.fields = _fields_of(layout)
+        self.layout = lay = layout
+        k, n, m = lay.k, lay.n, lay.m
+        self.shape_g = (k, k)
+        self.g = slice(lay.col_g, lay.col_g + k * k)
+        self.xi = slice(lay.col_xi, lay.col_xi + n)
+        self.g_ref = slice(lay.col_g_ref, lay.col_g_ref + k * k)
+        self.force = slice(lay.col_force, lay.col_force + m)
+        self.pose = slice(lay.col_pose, lay.col_pose + n - 1)
 
     def __call__(self, row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
+        lay = self.layout
         r = row.copy()
         v = r.tolist()
-        info: dict[str, Any] = {}
-        for key, where, shape, kind in self.fields:
-            if kind == "array":
-                info[key] = r[where].reshape(shape)
-            elif kind == "bool":
-                info[key] = v[where] != 0.0
-            elif kind == "time":
-                info[key] = v[where] * dt
-            else:
-                info[key] = v[where]
+        info = {
+            "g": r[self.g].reshape(self.shape_g),
+            "xi": r[self.xi],
+            "g_ref": r[self.g_ref].reshape(self.shape_g),
+            "t": v[lay.col_step] * dt,
+            "speed": v[lay.col_speed],
+            "target_speed": v[lay.col_target],
+            "force": r[self.force],
+            "transverse_velocity": v[lay.col_transverse],
+            "pose_error": r[self.pose],
+            "cost_speed": v[lay.col_cost_speed],
+            "cost_transverse": v[lay.col_cost_transverse],
+            "cost_pose": v[lay.col_cost_pose],
+            "cost_force": v[lay.col_cost_force],
+            "diverged": v[lay.col_diverged] != 0.0,
+            "termination_penalty": v[lay.col_penalty],
+        }
         return info, v
 
 

@@ -8,10 +8,10 @@ Limits (rejected with a ``ValueError`` that names the argument and says why):
 
 * ``steps_per_period`` in ``[1, 10**6]``, ``substeps`` in ``[1, 1000]``.
 * Integrator resolution: one RKMK4 substep ``h = dt / substeps`` times the largest velocity the
-  state can reach within a control step, ``sqrt(3) xi_limit`` (the box; on SE(3) the largest ``|omega|``) plus one step of full force
-  ``dt max_force |B|_2``, must not exceed :data:`MAX_SUBSTEP_ANGLE` = 1 (radian-like units): the
-  step is then resolved by a fourth-order method. At the defaults it is 0.43 (planar body) and 0.43
-  (satellite). An absurd ``max_force`` (``1e308``) or a coarse ``steps_per_period`` fails here.
+  state can reach within a control step, ``sqrt(3) xi_limit`` (the box; on SE(3) the largest
+  ``|omega|``) plus one step of full force ``dt max_force |B|_2``, must not exceed
+  :data:`MAX_SUBSTEP_ANGLE` = 1 (radian-like units): the step is then resolved by a fourth-order
+  method. At the defaults it is 0.43 (planar body), 0.43 (satellite) and 0.44 (underwater vehicle). An absurd ``max_force`` (``1e308``) or a coarse ``steps_per_period`` fails here.
 * The system: a :class:`~releq_gym.mechanics.MechanicalSystem` on SO(3), SE(2) or SE(3) meeting
   the standing assumption and Assumptions 1-5 (``m = n - 1``); a failure raises the
   ``ValueError`` of ``system.require`` naming the assumption. An ``xi_re`` off the coordinate axis

@@ -74,7 +74,7 @@ class AgentSpec:
     """One agent of the grid.
 
     Attributes:
-        name: Agent name (:data:`agents.evaluation.AGENT_NAMES`).
+        name: Agent name (:data:`agents.registry.AGENT_NAMES`).
         label: Row label (unique).
         kwargs: Constructor keywords (scripted, mpc) or loading keywords (SB3).
         seeds: Training seeds (trained agents only).

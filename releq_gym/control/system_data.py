@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 from typing import TypeVar
 
@@ -101,44 +100,41 @@ def _present(value: _T | None, what: str, assumption: str) -> _T:
     return value
 
 
-_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def system_data(system: MechanicalSystem) -> SystemData:
-    """The cached :class:`SystemData` of ``system`` (built on first use)."""
-    data = _CACHE.get(system)
-    if data is None:
-        report = system.assumptions()
-        B = np.array(system.B)
-        m = system.m
-        Q = np.array(system.Q) if report["assumption_1"].holds else None
-        M = np.array(system.M) if report["assumption_4"].holds else None
-        S = np.array(
-            [[system.symmetric_product(B[:, j], B[:, k]) for k in range(m)] for j in range(m)]
-        )
-        pairs = [(j, k) for j in range(m) for k in range(j + 1, m)]
-        Phi = np.column_stack([B] + [-S[j, k] for j, k in pairs])
-        data = SystemData(
-            B=B,
-            A_re=np.array(system.A_re),
-            ad_xi_re=np.array(system.ad_xi_re),
-            exp_A=SpectralExponential(system.A_re),
-            exp_ad=SpectralExponential(system.ad_xi_re),
-            Q=Q,
-            M=M,
-            exp_Q=None if Q is None else SpectralExponential(Q),
-            exp_M=None if M is None else SpectralExponential(M),
-            S=S,
-            Phi=Phi,
-            Phi_pinv=np.linalg.pinv(Phi),
-            B_pinv=np.linalg.pinv(B),
-            B_max=float(np.abs(B).max()),
-            B_column_norms=np.sqrt((B * B).sum(axis=0)),
-            basis_inv=(
-                np.linalg.inv(np.column_stack([B, system.xi_re]))
-                if report.holds("assumption_5", "standing")
-                else None
-            ),
-        )
-        _CACHE[system] = data
+    """The cached :class:`SystemData` of ``system`` (built on first use, kept in the system's own
+    cache, :meth:`~releq_gym.mechanics.MechanicalSystem.cached`)."""
+    return system.cached("control.system_data", lambda: _build(system))
+
+
+def _build(system: MechanicalSystem) -> SystemData:
+    report = system.assumptions()
+    B = np.array(system.B)
+    m = system.m
+    Q = np.array(system.Q) if report["assumption_1"].holds else None
+    M = np.array(system.M) if report["assumption_4"].holds else None
+    S = np.array([[system.symmetric_product(B[:, j], B[:, k]) for k in range(m)] for j in range(m)])
+    pairs = [(j, k) for j in range(m) for k in range(j + 1, m)]
+    Phi = np.column_stack([B] + [-S[j, k] for j, k in pairs])
+    data = SystemData(
+        B=B,
+        A_re=np.array(system.A_re),
+        ad_xi_re=np.array(system.ad_xi_re),
+        exp_A=SpectralExponential(system.A_re),
+        exp_ad=SpectralExponential(system.ad_xi_re),
+        Q=Q,
+        M=M,
+        exp_Q=None if Q is None else SpectralExponential(Q),
+        exp_M=None if M is None else SpectralExponential(M),
+        S=S,
+        Phi=Phi,
+        Phi_pinv=np.linalg.pinv(Phi),
+        B_pinv=np.linalg.pinv(B),
+        B_max=float(np.abs(B).max()),
+        B_column_norms=np.sqrt((B * B).sum(axis=0)),
+        basis_inv=(
+            np.linalg.inv(np.column_stack([B, system.xi_re]))
+            if report.holds("assumption_5", "standing")
+            else None
+        ),
+    )
     return data

@@ -11,12 +11,16 @@ underactuated Lagrangian systems on Lie groups":
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
 from ..lie import MatrixLieGroup
 from .assumptions import AssumptionReport, SystemScale, check_assumptions, system_scale
+
+_V = TypeVar("_V")
 
 Array = np.ndarray
 
@@ -116,7 +120,13 @@ class MechanicalSystem:
         """Number of control forces."""
         return int(self.forces.shape[1])
 
-    def _cached(self, key: str, fn):  # noqa: ANN001 - tiny memo helper
+    def cached(self, key: str, fn: Callable[[], _V]) -> _V:
+        """``fn()``, computed once per system and kept under ``key`` (arrays made read-only).
+
+        The one cache of per-system constants: the system's own matrices here, and the
+        constants of other layers (e.g. :func:`releq_gym.control.system_data.system_data`) under
+        their own keys.
+        """
         if key not in self._cache:
             value = fn()
             if isinstance(value, np.ndarray):
@@ -127,17 +137,17 @@ class MechanicalSystem:
     @property
     def scale(self) -> SystemScale:
         """The frame-independent yardsticks the assumption checks use (kinetic-energy norm, ``K``)."""
-        return self._cached("scale", lambda: system_scale(self.group, self.inertia))
+        return self.cached("scale", lambda: system_scale(self.group, self.inertia))
 
     @property
     def inertia_inv(self) -> Array:
         """``I^{-1}``."""
-        return self._cached("Iinv", lambda: np.linalg.inv(self.inertia))
+        return self.cached("Iinv", lambda: np.linalg.inv(self.inertia))
 
     @property
     def B(self) -> Array:
         """``B = [b_1 ... b_m]`` with ``b_i = I^{-1} f_i`` (Section III)."""
-        return self._cached("B", lambda: self.inertia_inv @ self.forces)
+        return self.cached("B", lambda: self.inertia_inv @ self.forces)
 
     def b(self, i: int) -> Array:
         """``b_i = I^{-1} f_i`` (1-based index as in the paper)."""
@@ -207,12 +217,12 @@ class MechanicalSystem:
             eye = np.eye(self.n)
             return np.column_stack([-self.symmetric_product(self.xi_re, e) for e in eye])
 
-        return self._cached("A_re", build)
+        return self.cached("A_re", build)
 
     @property
     def ad_xi_re(self) -> Array:
         """``ad_{xi_re}`` as a matrix."""
-        return self._cached("ad_xi_re", lambda: self.group.ad(self.xi_re))
+        return self.cached("ad_xi_re", lambda: self.group.ad(self.xi_re))
 
     def Q_with_residual(self) -> tuple[Array, float]:
         """``Q`` with ``A_re B = B Q`` (Assumption 1), and the relative residual of that equation."""
@@ -226,20 +236,20 @@ class MechanicalSystem:
     def Q(self) -> Array:
         """``Q`` of Assumption 1 (raises ``ValueError`` if Assumption 1 fails)."""
         self.require("assumption_1")
-        return self._cached("Q", lambda: self.Q_with_residual()[0])
+        return self.cached("Q", lambda: self.Q_with_residual()[0])
 
     @property
     def M(self) -> Array:
         """``M`` of Assumption 4 (raises ``ValueError`` if Assumption 4 fails)."""
         self.require("assumption_4")
-        return self._cached("M", lambda: self.M_with_residual()[0])
+        return self.cached("M", lambda: self.M_with_residual()[0])
 
     # ------------------------------------------------------------------ the basis {b_i, xi_re}
     @property
     def basis(self) -> Array:
         """``[b_1 ... b_m xi_re]``, a basis of the algebra when ``m = n - 1`` (Remark 9)."""
         self.require("assumption_5", "standing")
-        return self._cached("basis", lambda: np.column_stack([self.B, self.xi_re]))
+        return self.cached("basis", lambda: np.column_stack([self.B, self.xi_re]))
 
     def split(self, v: Array) -> tuple[Array, float]:
         """``(c, d)`` with ``v = B c + d xi_re`` (Remark 9). ``d`` is the speed along ``xi_re``."""
@@ -262,7 +272,7 @@ class MechanicalSystem:
     # ------------------------------------------------------------------ assumptions
     def assumptions(self) -> AssumptionReport:
         """Which of the standing assumption and Assumptions 1-5 hold, with residuals."""
-        return self._cached("assumptions", lambda: check_assumptions(self))
+        return self.cached("assumptions", lambda: check_assumptions(self))
 
     def require(self, *names: str) -> None:
         """Raise ``ValueError`` naming the first of ``names`` that fails (e.g. ``"assumption_2"``)."""

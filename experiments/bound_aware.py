@@ -1,6 +1,6 @@
 """The scripted agent under its force bound (issue 15 point 3), measured; writes a Markdown table.
 
-Run ``python -m experiments.bound_aware`` (about 20 s; ``--mpc`` adds the MPC agent, about 25 s
+Run ``python -m experiments.bound_aware`` (about a minute; ``--mpc`` adds the MPC agent, about 25 s
 per episode; ``--out FILE``, default ``experiments/results/bound_aware.md``). Every episode goes through ``gym.make`` and the one
 evaluation loop (:func:`agents.evaluation.run_episode`, time to target with the tolerance
 ``1e-3``: the time after the last step with ``|speed - target| > 1e-3``), seed 0.
@@ -18,7 +18,9 @@ respecting it with ``mode="fixed"`` (``eps = 0.1``, ``rho`` shrunk under the bou
 the MPC agent (``agents.mpc``, default settings; on the issue cases for ``64 pi``). Columns: time to target,
 final speed error, peak commanded ``|u|`` as a fraction of ``max_force``, commanded actions beyond
 the bound (clipped by the environment), infeasible primitives, primitives, final transverse
-velocity and pose error, wall seconds of the episode.
+velocity and pose error, wall seconds of the episode. A second table: the test episodes of
+``releq evaluate --seed 0`` (``--episodes``, default 50) of ``fixed`` and ``fastest`` on every
+registered id with its defaults.
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import releq_gym
-from agents.evaluation import run_episode
+from agents.evaluation import evaluate, evaluation_seeds, run_episode
 from agents.io import atomic_write_text
 from agents.speed_control import SpeedControlAgent
 
@@ -62,6 +65,9 @@ AGENTS: list[tuple[str, dict[str, Any]]] = [
     ("fixed", {"mode": "fixed"}),
     ("fastest", {"mode": "fastest"}),
 ]
+#: The ids with MPC rows: MPC on the underwater vehicle (n = 6) takes longer than its control
+#: step's CPU budget (tests/test_mpc.py) and several minutes per episode here.
+MPC_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
 #: MPC's episodes (``--mpc``) run for the default duration (it reaches the target within it).
 MPC_DURATION = 64 * math.pi
 
@@ -88,6 +94,33 @@ def measure(
     peak = getattr(controller, "peak_force", record["peak_force"])
     record["peak_fraction"] = float(peak) / max_force
     return record
+
+
+def test_episodes(episodes: int) -> str:
+    """The ``releq evaluate`` figures (test seeds of evaluation seed 0) of ``fixed`` and
+    ``fastest`` on every registered id with its defaults, as a Markdown table."""
+    lines = [
+        "| env | agent | mean return | median time to target (tol. 0.01) | median peak force "
+        "/ max_force | infeasible primitives (total) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for env_id in releq_gym.env_ids():
+        for name in ("fixed", "fastest"):
+            env = gym.make(env_id)
+            agent = SpeedControlAgent(env, mode=name)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                result = evaluate(env, agent, evaluation_seeds(0, episodes), env_id=env_id)
+            summary = result.summary()
+            max_force = float(env.unwrapped.max_force)  # type: ignore[attr-defined]
+            lines.append(
+                f"| {env_id} | {name} | {summary['return_mean']:.4g} "
+                f"| {summary['time_to_target_median']:.1f} "
+                f"| {summary['peak_force_median'] / max_force:.3f} "
+                f"| {int(np.nansum(result.column('agent_infeasible_primitives')))} |"
+            )
+            print(lines[-1], file=sys.stderr)
+    return "\n".join(lines) + "\n"
 
 
 def _count(record: dict[str, float], key: str) -> str:
@@ -120,6 +153,9 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, default=Path(__file__).parent / "results" / "bound_aware.md"
     )
     parser.add_argument(
+        "--episodes", type=int, default=50, help="test episodes per id of the second table"
+    )
+    parser.add_argument(
         "--mpc", action="store_true", help="add MPC rows (about 25 s per episode; needs casadi)"
     )
     args = parser.parse_args(argv)
@@ -128,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
     failures: list[str] = []
     for case, env_id, env_kwargs, options in CASES:
         for name in names:
+            if name == "mpc" and env_id not in MPC_IDS:
+                failures.append(f"- {case}, mpc: not run (MPC rows only on {', '.join(MPC_IDS)})")
+                continue
             try:
                 record = measure(env_id, env_kwargs, options, name)
             except (RuntimeError, ValueError, NotImplementedError) as error:
@@ -148,7 +187,11 @@ def main(argv: list[str] | None = None) -> int:
         "default 64 pi. MPC: agents.mpc.MPCAgent with its default settings (its peak is the "
         "applied force; '-': not an MPC figure).\n\n"
         + table(rows)
-        + ("\nFailed (no row):\n\n" + "\n".join(failures) + "\n" if failures else "")
+        + ("\nNo row:\n\n" + "\n".join(failures) + "\n" if failures else "")
+        + f"\n## The {args.episodes} test episodes of `releq evaluate --seed 0`, default "
+        "keywords\n\n`releq evaluate --agent scripted --env ID --episodes "
+        f"{args.episodes} --seed 0` (fixed) and the same with `--scripted-mode fastest`:\n\n"
+        + test_episodes(args.episodes)
     )
     atomic_write_text(args.out, text)
     print(text)

@@ -67,13 +67,16 @@ def build_cost(system, repeats: int) -> float:  # noqa: ANN001
     system_data(system)  # per-system constants, built once
     tau = (np.arange(64) + 0.5) * (2 * math.pi / 64)
     xi_re = system.xi_re
+    # a fixed transverse disturbance and configuration target, of the system's own dimensions
+    offset = 0.01 * np.cos(np.arange(system.n) + 0.5)
+    mu = 0.3 * np.cos(np.arange(system.m) + 1.0)
     times = []
     for k in range(repeats):
         sigma = 0.2 + 0.2 * (k % 7) / 6
         start = time.perf_counter()
-        first = speed_inversion(system, sigma, 1.5 * xi_re + 0.01 * np.array([1.0, -0.5, 0.2]))
+        first = speed_inversion(system, sigma, 1.5 * xi_re + offset)
         first.control(0.1)(tau)
-        second = configuration_inversion(system, sigma + 0.015, np.array([0.3, -0.2]))
+        second = configuration_inversion(system, sigma + 0.015, mu)
         second.control(0.1)(tau)
         times.append(time.perf_counter() - start)
     return statistics.median(times)

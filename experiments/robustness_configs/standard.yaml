@@ -9,8 +9,9 @@
 # ~140 s (measured); elsewhere one full episode costs 24-40 s of one core.
 # Measured wall seconds per full episode on 2 idle cores: scripted 0.1, zero 0.05, PPO 0.9,
 # MPC 24 nominal / 31 at 32 steps per period / 40 at 16, so: MPC 2 x 15 x 2 x ~26 s ~ 26 min of
-# one core, PPO 2 x 28 x 10 x 0.9 s ~ 8 min, scripted and zero ~ 1 min: ~16 min on 2 idle cores
-# with --jobs 2 (on the shared machine it took longer: the measured time is in run.json).
+# one core, PPO 2 x 28 x 10 x 0.9 s ~ 8 min, scripted and zero ~ 1 min: ~18 min on 2 idle cores
+# with --jobs 2. Measured on the 2-core machine shared with other jobs (load 7-10): 71 min for the
+# planar body and the satellite (experiments/results/robustness/README.md).
 #
 #   python -m experiments.robustness --config standard --out experiments/results/robustness --jobs 2
 name: standard

@@ -128,7 +128,10 @@ def test_wall_note_formats() -> None:
 COMPARED = [
     "zero",
     {"name": "scripted", "kwargs": {"epsilon": 0.1}},
-    {"name": "mpc", "episodes": 1},
+    # MPC's per-solve CPU and wall-time limits make its result depend on the machine's load (a
+    # solve cut short falls back): compared with budgets that never bind, it is deterministic
+    {"name": "mpc", "episodes": 1,
+     "kwargs": {"config": {"solver": {"max_cpu_time": 1e4, "max_wall_time": 1e4}}}},
     {"name": "ppo", "seeds": [0], "timesteps": 256, "eval_freq": 0, "checkpoint_freq": 0,
      "overrides": {"n_envs": 2, "n_steps": 128, "batch_size": 64, "n_epochs": 1}},
 ]  # fmt: skip

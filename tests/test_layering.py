@@ -144,10 +144,11 @@ def test_no_import_cycles() -> None:
     assert cycles == []
 
 
-@pytest.mark.parametrize("needle", ["shared/design", "ALGORITHM_NOTES", "../shared"])
+# spelled in parts, so that this file does not itself contain what it looks for
+@pytest.mark.parametrize("needle", ["shared" + "/design", "ALGORITHM" + "_NOTES", "../" + "shared"])
 def test_no_file_points_outside_the_repository(needle: str) -> None:
     out = subprocess.run(
-        ["git", "grep", "-l", "-F", needle, "--", ".", ":!tests/test_layering.py"],
+        ["git", "grep", "-l", "-F", needle, "--", "."],
         capture_output=True,
         text=True,
         cwd=ROOT,

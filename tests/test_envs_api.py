@@ -429,7 +429,7 @@ def test_kernel_pose_error_equals_the_numpy_reference(env_id):
         pose_error(SE2, [1.0, 0.0, 0.0], np.eye(3))
 
 
-def test_info_builders_follow_the_table():
+def test_info_builders_follow_the_table(info_reference):
     """row_info (the single env's hot path, a dict literal), batched_info and row_infos hold
     exactly the keys, columns and shapes of layout.INFO_FIELDS."""
     from releq_gym.envs.info import batched_info, row_info, row_infos
@@ -447,15 +447,7 @@ def test_info_builders_follow_the_table():
         assert values == state[i].tolist()
         assert tuple(info) == INFO_KEYS == tuple(every[i])
         for key, col, shape, kind in INFO_FIELDS:
-            size = math.prod(shape)
-            if kind == "array":
-                expected = state[i, col : col + size].reshape(shape)
-            elif kind == "bool":
-                expected = state[i, col] != 0.0
-            elif kind == "time":
-                expected = state[i, col] * dt
-            else:
-                expected = state[i, col]
+            expected = info_reference(state[i], col, shape, kind, dt)
             for got in (info[key], every[i][key], batched[key][i]):
                 np.testing.assert_array_equal(got, expected)
                 assert np.shape(got) == shape

@@ -280,7 +280,7 @@ def test_scripted_agent_changes_the_speed_on_user_defined_systems(name):
     assert np.linalg.norm(info["pose_error"]) < 0.05
 
 
-def test_info_builders_follow_the_table_of_any_layout():
+def test_info_builders_follow_the_table_of_any_layout(info_reference):
     """The layout-generic row_info (a dict literal), batched_info and row_infos hold exactly the
     keys, columns and shapes of TaskLayout.info_fields (here n = 6, m = 5, 4x4)."""
     from releq_gym.envs.info import batched_info, make_row_info, row_infos
@@ -299,15 +299,7 @@ def test_info_builders_follow_the_table_of_any_layout():
         assert values == state[i].tolist()
         assert tuple(info) == lay_module.INFO_KEYS == tuple(every[i]) == tuple(few[0])
         for key, col, shape, kind in fields:
-            size = math.prod(shape)
-            if kind == "array":
-                expected = state[i, col : col + size].reshape(shape)
-            elif kind == "bool":
-                expected = state[i, col] != 0.0
-            elif kind == "time":
-                expected = state[i, col] * dt
-            else:
-                expected = state[i, col]
+            expected = info_reference(state[i], col, shape, kind, dt)
             for got in (info[key], every[i][key], batched[key][i]):
                 np.testing.assert_array_equal(got, expected)
                 assert np.shape(got) == shape

@@ -12,12 +12,19 @@ A hyperparameter file holds one entry per environment id::
       policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh)"
       learning_rate: lin_3e-4                              # the zoo's linear schedule
       gamma: 0.999
+      env_wrapper:                                         # optional, the training env only
+        - releq_gym.wrappers.RandomizedParameters: {widths: {inertia: 0.1}}
+        - releq_gym.wrappers.ObservationNoise: {xi: 0.003, pose: 0.003}
       ...                                                  # any other algorithm keyword
 
 As in the zoo, ``policy_kwargs``, ``replay_buffer_kwargs``, ``normalize`` and ``env_kwargs`` may be
 strings of Python; they are read by :func:`agents.expressions.parse_expression`, which accepts the
 zoo's forms only and never executes the text. ``lin_<x>`` (``x`` finite and positive) gives a
 linear schedule for ``learning_rate``, ``clip_range`` and ``clip_range_vf``;
+``env_wrapper`` (the zoo's forms: a wrapper name, or a list of names and ``{name: kwargs}``
+mappings, applied innermost first) is read by :func:`parse_env_wrapper` into
+:attr:`ProcessedHyperparams.env_wrapper`; the names are resolved when the training environment is
+built (:func:`agents.env_factory.resolve_wrapper`);
 ``noise_type``/``noise_std`` build the action noise of the off-policy algorithms; the VecNormalize
 discount is the algorithm's ``gamma``.
 
@@ -46,7 +53,9 @@ __all__ = [
     "SCHEDULE_KEYS",
     "UNSUPPORTED_KEYS",
     "check_bounds",
+    "WrapperSpec",
     "load_hyperparams",
+    "parse_env_wrapper",
     "preprocess_hyperparams",
 ]
 
@@ -57,7 +66,6 @@ SCHEDULE_KEYS: tuple[str, ...] = ("learning_rate", "clip_range", "clip_range_vf"
 #: Zoo keys that need code of the zoo and are refused.
 UNSUPPORTED_KEYS: tuple[str, ...] = (
     "frame_stack",
-    "env_wrapper",
     "vec_env_wrapper",
     "callback",
     "eval_env_wrapper",
@@ -110,6 +118,53 @@ class LinearSchedule:
         return f"lin_{self.initial_value:g}"
 
 
+#: One training-environment wrapper: ``(name, keywords)`` as written in ``env_wrapper``.
+WrapperSpec = tuple[str, dict[str, Any]]
+
+
+def parse_env_wrapper(value: Any) -> tuple[WrapperSpec, ...]:
+    """The zoo's ``env_wrapper`` value as ``((name, kwargs), ...)``, innermost wrapper first.
+
+    Accepted forms (those of rl-baselines3-zoo's ``get_wrapper_class``): ``None`` (no wrapper), a
+    name, a ``{name: kwargs}`` mapping with one key, or a list of names and such mappings.
+    ``kwargs`` is a mapping with string keys, or ``None`` for none. The names are not resolved
+    here (see :func:`agents.env_factory.resolve_wrapper`).
+
+    Raises:
+        ConfigError: Naming ``env_wrapper`` and the item, for any other form.
+    """
+    if value is None:
+        return ()
+    items = value if isinstance(value, list) else [value]
+    out: list[WrapperSpec] = []
+    for i, item in enumerate(items):
+        where = f"hyperparameter 'env_wrapper'[{i}]"
+        if isinstance(item, str):
+            name, kwargs = item, None
+        elif isinstance(item, Mapping):
+            if len(item) != 1:
+                raise ConfigError(
+                    f"{where}: a mapping must have exactly one key (the wrapper's name), "
+                    f"got {dict(item)!r}"
+                )
+            ((name, kwargs),) = item.items()
+        else:
+            raise ConfigError(f"{where}: expected a wrapper name or {{name: kwargs}}, got {item!r}")
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(
+                f"{where}: the wrapper's name must be a non-empty string, got {name!r}"
+            )
+        if kwargs is None:
+            kwargs = {}
+        if not isinstance(kwargs, Mapping) or not all(isinstance(k, str) for k in kwargs):
+            raise ConfigError(
+                f"{where}: the keywords of {name!r} must be a mapping with string keys, "
+                f"got {kwargs!r}"
+            )
+        out.append((name.strip(), dict(kwargs)))
+    return tuple(out)
+
+
 @dataclass
 class ProcessedHyperparams:
     """Zoo hyperparameters split into their roles.
@@ -122,6 +177,7 @@ class ProcessedHyperparams:
         normalize_kwargs: ``VecNormalize`` keywords.
         env_kwargs: Environment keywords.
         algo_kwargs: Keywords of the algorithm's constructor.
+        env_wrapper: Wrappers of every training environment (:func:`parse_env_wrapper`).
     """
 
     n_timesteps: int
@@ -131,6 +187,7 @@ class ProcessedHyperparams:
     normalize_kwargs: dict[str, Any]
     env_kwargs: dict[str, Any]
     algo_kwargs: dict[str, Any]
+    env_wrapper: tuple[WrapperSpec, ...] = ()
 
 
 def _positive_int(params: dict[str, Any], key: str, default: int) -> int:
@@ -259,6 +316,7 @@ def preprocess_hyperparams(
         env_kwargs = parse_expression(env_kwargs, "env_kwargs")
     if not isinstance(env_kwargs, dict):
         raise ConfigError(f"hyperparameter 'env_kwargs' must be a mapping, got {env_kwargs!r}")
+    env_wrapper = parse_env_wrapper(params.pop("env_wrapper", None))
     for key in EXPRESSION_KEYS:
         if isinstance(params.get(key), str):
             params[key] = parse_expression(params[key], key)
@@ -311,4 +369,5 @@ def preprocess_hyperparams(
         normalize_kwargs=normalize_kwargs,
         env_kwargs=dict(env_kwargs),
         algo_kwargs=params,
+        env_wrapper=env_wrapper,
     )

@@ -4,6 +4,11 @@
 files of :mod:`agents.zoo`, so ``rl_zoo3.enjoy`` / ``record_video`` / ``plots.all_plots`` read the
 run when it lies at ``<folder>/<algo>/<env id>_<n>``).
 
+The hyperparameter ``env_wrapper`` wraps every training sub-environment
+(:func:`agents.env_factory.make_train_env`); ``config.yml`` records the wrappers by full class name
+with their keywords (key ``env_wrapper``, ``[]`` without). Validation episodes run in the nominal
+environment (:func:`agents.env_factory.make_eval_env`, no wrapper).
+
 Resuming (``resume=True``) first checks the run's identity (algorithm, env id, seed,
 hyperparameters, env kwargs) against ``config.yml`` and refuses a different one, also for a complete
 run; then it loads the last checkpoint -- or, if that is damaged, the previous one, with a
@@ -26,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from .env_factory import make_eval_env, make_train_env
+from .env_factory import make_eval_env, make_train_env, wrapper_provenance
 from .errors import ConfigError
 from .evaluation import check_training_seed
 from .hyperparams import load_hyperparams, preprocess_hyperparams
@@ -206,6 +211,9 @@ def train(
         raise ConfigError(f"env_id {env_id!r}: {error}") from None
     n_actions = int(np.prod(probe.action_space.shape or ()))
     probe.close()
+    if hp_probe.env_wrapper:
+        # a bad wrapper name or keyword fails here, before the run directory is made
+        make_eval_env(env_id, all_env_kwargs, hp_probe.env_wrapper).close()
     hp = preprocess_hyperparams(raw, n_actions=n_actions)
     if timesteps is not None and (isinstance(timesteps, bool) or not isinstance(timesteps, int)):
         raise ConfigError(f"timesteps must be an integer, got {timesteps!r}")
@@ -301,7 +309,7 @@ def _train_locked(
             out, int(status["timesteps"]), float(status.get("train_seconds", 0.0)), None
         )
 
-    venv = make_train_env(env_id, hp.n_envs, seed, all_env_kwargs)
+    venv = make_train_env(env_id, hp.n_envs, seed, all_env_kwargs, hp.env_wrapper)
     tb_dir = out / "tb"
     resumed_from: int | None = None
     loaded = _load_checkpoint(run, cls, venv, hp.normalize, algo, say) if resume else None
@@ -342,6 +350,7 @@ def _train_locked(
             "normalize_kwargs": jsonable(hp.normalize_kwargs),
             "policy": hp.policy,
             "algo_kwargs": jsonable(hp.algo_kwargs),
+            "env_wrapper": jsonable(wrapper_provenance(hp.env_wrapper)),
             "eval": {"freq": eval_freq, "episodes": eval_episodes, "seeds": "5000 + k"},
             "checkpoint_freq": checkpoint_freq,
             "torch_threads": threads,

@@ -4,7 +4,8 @@
 ``releq robustness``) runs each (agent, id, perturbation kind, size) cell through the one
 evaluation loop (:func:`agents.evaluation.evaluate`) in an environment wrapped by
 :mod:`releq_gym.wrappers`, then writes ``robustness.csv``, ``robustness.md`` and one plot per id
-(see :mod:`experiments.robustness.tables`). Reruns skip the cells that finished.
+(see :mod:`experiments.robustness.tables`). Reruns skip the cells that finished;
+``--only-agents LABEL ...`` / ``--only-envs ID ...`` run only part of the pending cells.
 
 This module only builds the parser (:func:`add_arguments`) and dispatches (:func:`run_from_args`);
 it imports no SB3, torch or evaluation code until a battery runs.
@@ -43,6 +44,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
+        "--only-agents",
+        nargs="+",
+        default=None,
+        metavar="LABEL",
+        help="run only the pending cells of these agent labels (the tables still cover every "
+        "agent)",
+    )
+    parser.add_argument(
+        "--only-envs",
+        nargs="+",
+        default=None,
+        metavar="ID",
+        help="run only the pending cells of these ids (the tables still cover every id)",
+    )
+    parser.add_argument(
         "--report-only",
         action="store_true",
         help="run nothing: write the tables and plots from the cells already in --out",
@@ -76,11 +92,14 @@ def run_from_args(args: argparse.Namespace) -> int:
         report_only=getattr(args, "report_only", False),
         backend=getattr(args, "backend", "local"),
         address=getattr(args, "address", None),
+        agents=getattr(args, "only_agents", None),
+        env_ids=getattr(args, "only_envs", None),
     )
+    left = f", {summary['not_selected']} not selected" if summary.get("not_selected") else ""
     print(
         f"robustness {config.name}: {summary['cells']} cells ({summary['ran']} run, "
-        f"{summary['skipped']} done, {summary['failed']} failed, {summary['missing']} missing) in "
-        f"{summary['seconds']:.1f} s -> {out / 'robustness.md'}"
+        f"{summary['skipped']} done, {summary['failed']} failed, {summary['missing']} missing"
+        f"{left}) in {summary['seconds']:.1f} s -> {out / 'robustness.md'}"
     )
     return 1 if summary["failed"] else 0
 

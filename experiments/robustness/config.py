@@ -198,7 +198,9 @@ class AgentSpec:
         return self.name in _AGENTS_TRAINED
 
     def models(self, env_id: str, root: Path) -> list[Path]:
-        """The run folders of ``env_id`` (``<runs>/<env id>/seed_*``, sorted), ``[]`` if none."""
+        """The finished run folders of ``env_id`` (``<runs>/<env id>/seed_*`` holding a
+        ``model.zip``, sorted by seed), ``[]`` if none (a run still training has no
+        ``model.zip`` and is left out)."""
         if self.runs is None:
             return []
         base = Path(self.runs)
@@ -208,7 +210,8 @@ class AgentSpec:
         if not folder.is_dir():
             return []
         return sorted(
-            (p for p in folder.glob("seed_*") if p.is_dir()), key=lambda p: _seed_key(p.name)
+            (p for p in folder.glob("seed_*") if (p / "model.zip").is_file()),
+            key=lambda p: _seed_key(p.name),
         )
 
 

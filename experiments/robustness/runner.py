@@ -2,9 +2,12 @@
 
 The cells run on the benchmark's backends (:func:`experiments.benchmark.backends.run_cells`:
 this process, a local process pool, or Ray). Resume: a cell whose result file exists with the same fingerprint (agent, id, perturbation, size,
-keywords, episodes, seed, models) is skipped; any other cell is run (again). Only the driver writes
-the files outside ``cells/`` (``config.yaml``, ``run.json``, the tables and plots), each
-atomically.
+keywords, episodes, seed, models) is skipped; any other cell is run (again). A selection
+(``agents`` labels and/or ``env_ids``) runs only the pending cells it covers; the tables still cover
+the whole configuration (unrun cells are left out of them, as when a run was interrupted). Only the
+driver writes the files outside ``cells/`` (``config.yaml``, ``run.json``, the tables and plots),
+each atomically; ``run.json`` describes the latest session and keeps the earlier sessions'
+records under ``previous``.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from agents.io import atomic_write_text, read_json
 from .cell import run_cell
 from .config import CellSpec, RobustnessConfig
 
-__all__ = ["pending_cells", "run_battery"]
+__all__ = ["pending_cells", "run_battery", "select_cells"]
 
 
 def _repository_root() -> Path:
@@ -51,6 +54,54 @@ def pending_cells(cells: Sequence[CellSpec], out: Path) -> list[CellSpec]:
     return todo
 
 
+def select_cells(
+    config: RobustnessConfig,
+    cells: Sequence[CellSpec],
+    agents: Sequence[str] | None = None,
+    env_ids: Sequence[str] | None = None,
+) -> list[CellSpec]:
+    """The cells of the given agent labels and ids (``None``: every one).
+
+    Raises:
+        ConfigError: For a label that is not an agent of ``config`` (``--only-agents``) or an id
+            that is not one of its ids (``--only-envs``), or an empty selection list.
+    """
+    if agents is not None:
+        labels = [a.label for a in config.agents]
+        unknown = [a for a in agents if a not in labels]
+        if not agents or unknown:
+            raise ConfigError(
+                f"--only-agents: unknown agent labels {list(unknown)} of configuration "
+                f"{config.name!r}; its labels: {', '.join(labels)}"
+            )
+    if env_ids is not None:
+        known = config.env_ids()
+        unknown = [e for e in env_ids if e not in known]
+        if not env_ids or unknown:
+            raise ConfigError(
+                f"--only-envs: ids {list(unknown)} are not in configuration {config.name!r}; "
+                f"its ids: {', '.join(known)}"
+            )
+    return [
+        c
+        for c in cells
+        if (agents is None or c.agent.label in agents) and (env_ids is None or c.env_id in env_ids)
+    ]
+
+
+def _previous_sessions(file: Path) -> list[Any]:
+    if not file.is_file():
+        return []
+    try:
+        old = read_json(file, "battery run record")
+    except ConfigError:
+        return []
+    if not isinstance(old, dict):
+        return []
+    earlier = old.pop("previous", [])
+    return [*(earlier if isinstance(earlier, list) else []), old]
+
+
 def run_battery(
     config: RobustnessConfig,
     out: str | os.PathLike[str],
@@ -62,8 +113,11 @@ def run_battery(
     report_only: bool = False,
     backend: str = "local",
     address: str | None = None,
+    agents: Sequence[str] | None = None,
+    env_ids: Sequence[str] | None = None,
 ) -> dict[str, Any]:
-    """Run every pending cell of ``config`` into ``out`` and write the tables and plots.
+    """Run every pending cell of ``config`` (or of a selection) into ``out`` and write the tables
+    and plots of the whole configuration.
 
     Args:
         config: The battery.
@@ -77,9 +131,12 @@ def run_battery(
         backend: ``local`` (a process pool of ``jobs``) or ``ray`` (each cell a Ray task; see
             :mod:`experiments.benchmark.backends`, the benchmark's backends).
         address: A Ray cluster to join (``auto``, ``host:port``, ``ray://host:port``).
+        agents: Run only the cells of these agent labels (``None``: all).
+        env_ids: Run only the cells of these ids (``None``: all).
 
     Returns:
-        ``{"cells", "ran", "skipped", "failed", "seconds"}``; the failures are also in
+        ``{"cells", "ran", "skipped", "failed", "missing", "not_selected", "seconds", ...}``
+        (``not_selected``: pending cells outside the selection); the failures are also in
         ``failures.json``.
 
     Raises:
@@ -95,14 +152,19 @@ def run_battery(
     out.mkdir(parents=True, exist_ok=True)
     base = Path(root) if root is not None else _runs_root(config)
     cells = config.cells(base)
-    todo = pending_cells(cells, out)
+    pending = pending_cells(cells, out)
+    todo = pending
+    if agents is not None or env_ids is not None:
+        todo = select_cells(config, pending, agents, env_ids)
+    not_selected = len(pending) - len(todo)
     from .tables import write_outputs
 
     if report_only:
         write_outputs(config, cells, out, reps=reps)
-        done = len(cells) - len(todo)
+        done = len(cells) - len(pending)
         return {"config": config.name, "cells": len(cells), "ran": 0, "skipped": done,
-                "failed": 0, "missing": len(todo), "seconds": 0.0, "jobs": jobs}  # fmt: skip
+                "failed": 0, "missing": len(pending), "not_selected": 0, "seconds": 0.0,
+                "jobs": jobs}  # fmt: skip
     atomic_write_text(out / "config.yaml", yaml.safe_dump(config.raw, sort_keys=False))
     start = time.perf_counter()
     failures: dict[str, str] = {}
@@ -114,16 +176,20 @@ def run_battery(
         "config": config.name,
         "cells": len(cells),
         "ran": len(todo) - len(failures),
-        "skipped": len(cells) - len(todo),
+        "skipped": len(cells) - len(pending),
         "failed": len(failures),
-        "missing": len(failures),
+        "missing": len(failures) + not_selected,
+        "not_selected": not_selected,
         "seconds": seconds,
         "jobs": jobs,
     }
-    atomic_write_text(
-        out / "run.json",
-        json.dumps({**summary, "environment": environment_info()}, indent=1, default=str),
-    )
+    selection = {"agents": list(agents) if agents is not None else "all",
+                 "env_ids": list(env_ids) if env_ids is not None else "all"}  # fmt: skip
+    record = {**summary, "selection": selection, "environment": environment_info()}
+    previous = _previous_sessions(out / "run.json")
+    if previous:
+        record["previous"] = previous
+    atomic_write_text(out / "run.json", json.dumps(record, indent=1, default=str))
     atomic_write_text(out / "failures.json", json.dumps(failures, indent=1))
     write_outputs(config, cells, out, reps=reps)
     return summary

@@ -2,7 +2,10 @@
 # over 5 sizes per perturbation kind (4 control steps), the default task (2048 steps, 201 time
 # units), 10 test episodes per cell (seeds 10000 + k; MPC 2, it re-plans 512 times per episode).
 # PPO: the five runs of the standard benchmark (experiments/results/standard/runs/ppo/<id>/seed_*),
-# each playing 2 of the 10 episodes; ids without runs have no PPO row.
+# each playing 2 of the 10 episodes; ids without runs have no PPO row. ppo_robust: the robust PPO
+# runs (experiments/results/robust_ppo/runs/ppo/<id>/seed_*, the satellite only), the same episodes.
+#   python -m experiments.robustness --config standard --out experiments/results/robustness \
+#       --jobs 1 --only-agents ppo_robust      # runs only that row's pending cells
 #
 # Cells per agent and id: 1 nominal + 6 kinds x 4 sizes + 3 control steps = 28. MPC runs 2 sizes
 # per kind (15 cells): at 8 steps per period every one of its solves fails and an episode costs
@@ -43,4 +46,9 @@ agents:
       parameters: [0.05, 0.2]
   - name: ppo
     runs: experiments/results/standard/runs/ppo
+  # Robust PPO: trained with randomized inertia (relative half-width 0.1) and observation noise
+  # (std 0.003 on xi and pose), experiments/hyperparams/ppo_robust.yml; satellite only (3 seeds).
+  - name: ppo
+    label: ppo_robust
+    runs: experiments/results/robust_ppo/runs/ppo
   - name: zero

@@ -84,6 +84,7 @@ from releq_gym.control import (
     EPS_REGIME,
     ChangeSpeedResult,
     RegimeWarning,
+    SampleGrid,
     Segment,
     change_speed_steps,
 )
@@ -219,6 +220,8 @@ class SpeedControlAgent:
             self._tau = (k + 0.5) * self.dt
         else:
             self._tau = ((k[:, None] + 0.5 * (1.0 + _GAUSS_NODES[None, :])) * self.dt).reshape(-1)
+        # the instants the agent applies, with their trigonometric tables and exponentials cached
+        self._grid = SampleGrid(self._tau)
         self._generator: Any = None
         self._actions: list[np.ndarray] = []
         self._t_tol = 0.25 * self.dt
@@ -311,15 +314,21 @@ class SpeedControlAgent:
         (RegimeWarnings come from the first, nominal, build only)."""
         builds = 0
 
-        def build(eps: float, rho: float) -> tuple[float, tuple[Any, np.ndarray]]:
+        def build(eps: float, rho: float) -> tuple[float, tuple[Any, np.ndarray, float]]:
             nonlocal builds
             builds += 1
-            with warnings.catch_warnings():
-                if builds > 1:
-                    warnings.simplefilter("ignore", RegimeWarning)
+            if builds == 1:
                 generator = change_speed_steps(self.system, eps, self.sigma, rho, self.g0, g, xi)
                 u = self._sample(next(generator))
-            return float(np.abs(u).max()), (generator, u)
+            else:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RegimeWarning)
+                    generator = change_speed_steps(
+                        self.system, eps, self.sigma, rho, self.g0, g, xi
+                    )
+                    u = self._sample(next(generator))
+            peak = float(np.abs(u).max())
+            return peak, (generator, u, peak)
 
         choice = choose_primitive(
             build,
@@ -331,14 +340,14 @@ class SpeedControlAgent:
             eps_max=self.eps_max,
             rho_max=self.rho_max,
         )
-        self._generator, u = choice.payload
+        self._generator, u, peak = choice.payload
         if not choice.feasible:
             self._report_infeasible(
                 f"the first half of primitive {len(self.primitives) + 1} needs a peak force "
                 f"{choice.peak:.3g} for every (eps, rho) searched (down to rho = 0, eps = "
                 f"{choice.eps:.3g}): the correction of the measured error alone exceeds"
             )
-        self._apply(u)
+        self._apply(u, peak)
 
     def _report_infeasible(self, what: str) -> None:
         """Count the current primitive as infeasible (once); warn for the agent's first one."""
@@ -365,12 +374,13 @@ class SpeedControlAgent:
         try:
             start = time.perf_counter()
             u = self._sample(self._generator.send((g, xi)))
-            if self.respect_bound and float(np.abs(u).max()) > self.force_limit:
+            peak = float(np.abs(u).max())
+            if self.respect_bound and peak > self.force_limit:
                 self._report_infeasible(
                     f"the second half of primitive {len(self.primitives) + 1} (the configuration "
-                    f"correction measured at its start) needs a peak force {np.abs(u).max():.3g} >"
+                    f"correction measured at its start) needs a peak force {peak:.3g} >"
                 )
-            self._apply(u)
+            self._apply(u, peak)
             self._build_seconds[-1] += time.perf_counter() - start  # the second half's controls
         except StopIteration as stop:
             result: ChangeSpeedResult = stop.value
@@ -383,18 +393,25 @@ class SpeedControlAgent:
 
     def _sample(self, segment: Segment) -> np.ndarray:
         """The segment's control at the instants the agent applies, ``(steps_per_half, m)``."""
-        u = segment.control(self._tau)
+        u = segment.control.sample(self._grid)  # == segment.control(self._tau), bitwise
         if self.sampling == "average":
             u = 0.5 * np.einsum("snm,n->sm", u.reshape(self.steps_per_half, 4, -1), _GAUSS_WEIGHTS)
         return np.asarray(u)
 
-    def _apply(self, u: np.ndarray) -> None:
-        peak = float(np.abs(u).max())
+    def _apply(self, u: np.ndarray, peak: float | None = None) -> None:
+        """Make ``u`` (``(steps_per_half, m)``, peak ``max |u_i|`` if known) the actions of the
+        next steps: ``u / max_force`` clipped to ``[-1, 1]``, as float32 rows."""
+        if peak is None:
+            peak = float(np.abs(u).max())
         self.peak_force = max(self.peak_force, peak)
         actions = u / self.max_force
-        self.saturated_steps += int((np.abs(actions) > 1.0).any(axis=1).sum())
+        if peak > self.max_force:
+            # some |u_i / max_force| may exceed 1 (where |u_i| <= max_force the quotient does not:
+            # the division is correctly rounded), so only here is anything counted or clipped
+            self.saturated_steps += int((np.abs(actions) > 1.0).any(axis=1).sum())
+            actions = np.clip(actions, -1.0, 1.0)
         # one row view per step (returned by act; never reused)
-        self._actions = list(np.clip(actions, -1.0, 1.0).astype(np.float32))
+        self._actions = list(actions.astype(np.float32))
         self._index = 0
 
 

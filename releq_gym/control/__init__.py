@@ -23,7 +23,7 @@ from .configuration_inversion import ConfigurationInversion, configuration_inver
 from .frequencies import DEFAULT_SPAN_TOL, ForcingFrequencies, forcing_frequencies, lambda_of_Z
 from .matrix_exponential import SpectralExponential, exponential_moments
 from .regime import EPS_REGIME, RegimeWarning
-from .signals import AnalyticSignal, TrigSeries
+from .signals import AnalyticSignal, SampleGrid, TrigSeries
 from .speed_control import OdePlant, SpeedControlResult, Trajectory, speed_control
 from .speed_inversion import SpeedInversion, decompose_eta, speed_inversion
 from .system_data import SystemData, system_data
@@ -40,6 +40,7 @@ __all__ = [
     "ForcingFrequencies",
     "OdePlant",
     "RegimeWarning",
+    "SampleGrid",
     "Segment",
     "SpectralExponential",
     "SpeedControlResult",

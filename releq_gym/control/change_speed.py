@@ -113,20 +113,71 @@ def errors(
     return xi_error, nu_error
 
 
+class _Memo:
+    """The last ``log(g0^-1 g)`` and the last speed's exponentials of one system.
+
+    A primitive ends at the state the next one starts from (a plant measures ``g(4 pi)`` once),
+    and a held speed repeats ``sigma``: both are recomputed by the same operations otherwise, so
+    a hit returns bitwise what the computation would. One entry each (replaced as a whole).
+    """
+
+    def __init__(self) -> None:
+        self.offset: tuple[bytes, Array] | None = None
+        self.speed: tuple[str, Array, Array, Array] | None = None
+
+
+def _memo(system: MechanicalSystem) -> _Memo:
+    return system.cached("control.change_speed_memo", _Memo)
+
+
+def _offset_log(system: MechanicalSystem, g0: Array, g: Array) -> Array:
+    """``log(g0^-1 g)`` (float arrays of the group's shape; read-only), remembered per system."""
+    memo = _memo(system)
+    key = g0.tobytes() + g.tobytes()
+    last = memo.offset
+    if last is not None and last[0] == key:
+        return last[1]
+    G = system.group
+    value = G.log(G.inverse(g0) @ g)
+    value.setflags(write=False)
+    memo.offset = (key, value)
+    return value
+
+
+def _speed_exponentials(system: MechanicalSystem, sigma: float) -> tuple[Array, Array, Array]:
+    """``(e^{2 pi sigma A_re}, exp(-2 pi sigma xi_re), e^{-2 pi sigma M})`` (read-only),
+    remembered per system for the last ``sigma``."""
+    memo = _memo(system)
+    key = sigma.hex()  # exact (tells -0.0 from 0.0)
+    last = memo.speed
+    if last is not None and last[0] == key:
+        return last[1], last[2], last[3]
+    data = system_data(system)
+    values = (
+        data.exp_A.single(TWO_PI * sigma),
+        system.group.exp(-TWO_PI * sigma * system.xi_re),
+        data.exp_M_form.single(-TWO_PI * sigma),
+    )
+    for value in values:
+        value.setflags(write=False)
+    memo.speed = (key, *values)
+    return values
+
+
 def _check(
     system: MechanicalSystem, eps: float, sigma: float, rho: float, g0: Array, g: Array, xi: Array
-) -> tuple[Array, Array, Array]:
-    """Validate the arguments (errors name them) and warn outside the regime (:mod:`.regime`)."""
-    system_data(system).require(system, ASSUMPTIONS)
-    for name, value in (("eps", eps), ("sigma", sigma), ("rho", rho)):
-        finite(name, value)
+) -> tuple[Array, Array, Array, Array]:
+    """Validate the arguments (errors name them) and warn outside the regime (:mod:`.regime`);
+    returns ``(g0, g, xi, log(g0^-1 g))`` as arrays."""
+    system_data(system).require(system, ASSUMPTIONS)  # eps, sigma, rho: finite (the caller)
     check_eps(eps)
     G = system.group
     g0 = G.check_element("g0", g0, GROUP_TOL)
     g = G.check_element("g", g, GROUP_TOL)
     xi = finite_array("xi", xi, (system.n,))
-    check_start(system, eps, sigma, g0, g, xi)
-    return g0, g, xi
+    offset_log = _offset_log(system, g0, g)
+    check_start(system, eps, sigma, g0, g, xi, offset_log)
+    return g0, g, xi, offset_log
 
 
 def change_speed_steps(
@@ -163,25 +214,29 @@ def change_speed_steps(
             (:mod:`releq_gym.control.regime`).
     """
     eps, sigma, rho = (finite(k, v) for k, v in (("eps", eps), ("sigma", sigma), ("rho", rho)))
-    g0, g_start, xi_start = _check(system, eps, sigma, rho, g0, g, xi)
+    g0, g_start, xi_start, offset_log = _check(system, eps, sigma, rho, g0, g, xi)
     G = system.group
     data = system_data(system)
     xi_re = system.xi_re
-    xi_error, nu_error = errors(system, eps, sigma, g0, g_start, xi_start)
+    # errors(system, eps, sigma, g0, g_start, xi_start), with the log _check computed
+    xi_error = (xi_start - sigma * xi_re) / eps**2
+    nu_error = offset_log / eps**2
+
+    exp_A, exp_back, exp_M = _speed_exponentials(system, sigma)
 
     # first half: speed_inversion(sigma, eta), eta = rho xi_re - e^{2 pi sigma A_re} xi_error
-    eta = rho * xi_re - data.exp_A.single(TWO_PI * sigma) @ xi_error
+    eta = rho * xi_re - exp_A @ xi_error
     first = speed_inversion(system, sigma, eta, span_tol)
     g_mid, xi_mid = yield Segment(first.control(eps), TWO_PI, "speed_inversion")
     g_mid = np.array(g_mid, dtype=float)
     xi_mid = np.array(xi_mid, dtype=float)
 
     # second half: -B mu = Ad_{exp(-2 pi sigma xi_re)} P_B(nu_error + eps^-2 log(g(0)^-1 g(2pi) exp(-2 pi sigma xi_re)))
-    drift = G.log(G.inverse(g_start) @ g_mid @ G.exp(-TWO_PI * sigma * xi_re))
+    drift = G.log(G.inverse(g_start) @ g_mid @ exp_back)
     # P_B in the basis {b_i, xi_re} (Remark 9): v = B c + d xi_re -> P_B v = B c; Ad_{exp(-2 pi sigma
     # xi_re)} maps span{b_i} to itself (Assumption 4) with matrix e^{-2 pi sigma M}
     c = (data.basis_inverse @ (nu_error + drift / eps**2))[:-1]
-    mu = -(data.exp_M_form.single(-TWO_PI * sigma) @ c)
+    mu = -(exp_M @ c)
     sigma_next = sigma + eps**2 * rho
     second = configuration_inversion(system, sigma_next, mu)
     g_end, xi_end = yield Segment(second.control(eps), TWO_PI, "configuration_inversion")
@@ -190,7 +245,9 @@ def change_speed_steps(
 
     d = float(data.basis_inverse[-1] @ nu_error)  # P_xi(nu_error) = d xi_re
     g0_next = G.mul_exp(g0, (2.0 * TWO_PI * sigma + TWO_PI * eps**2 * rho + eps**2 * d) * xi_re)
-    xi_error_next, nu_error_next = errors(system, eps, sigma_next, g0_next, g_end, xi_end)
+    # errors(system, eps, sigma_next, g0_next, g_end, xi_end), the log remembered for the next start
+    xi_error_next = (xi_end - sigma_next * xi_re) / eps**2
+    nu_error_next = _offset_log(system, g0_next, g_end) / eps**2
     return ChangeSpeedResult(
         eps=eps,
         rho=rho,

@@ -19,6 +19,7 @@ satisfy (8) to within ``1e-8``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -31,6 +32,15 @@ from .system_data import system_data
 Array = np.ndarray
 
 DEFAULT_SPAN_TOL = 1e-8
+
+
+@functools.lru_cache(maxsize=64)
+def upper_pairs(m: int) -> tuple[Array, Array]:
+    """``np.triu_indices(m, 1)``: the pairs ``j < k`` in row-major order (read-only, cached)."""
+    j, k = np.triu_indices(m, 1)
+    j.setflags(write=False)
+    k.setflags(write=False)
+    return j, k
 
 
 def lambda_of_Z(Z: Array) -> Array:
@@ -50,11 +60,11 @@ def lambda_of_Z(Z: Array) -> Array:
         raise ValueError(f"Z must be square, got shape {Z.shape}")
     m = Z.shape[0]
     out = np.zeros((m, m))
-    for j in range(m):
-        for k in range(j + 1, m):
-            root = math.sqrt(abs(float(Z[j, k])))
-            out[j, k] = math.copysign(root, Z[j, k]) if Z[j, k] != 0.0 else 0.0
-            out[k, j] = root / math.pi
+    j, k = upper_pairs(m)
+    upper = Z[j, k]
+    root = np.sqrt(np.abs(upper))
+    out[j, k] = np.where(upper != 0.0, np.copysign(root, upper), 0.0)
+    out[k, j] = root / math.pi
     return out
 
 

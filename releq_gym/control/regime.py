@@ -52,10 +52,17 @@ def check_eps(eps: float) -> None:
 
 
 def check_start(
-    system: MechanicalSystem, eps: float, sigma: float, g0: Array, g: Array, xi: Array
+    system: MechanicalSystem,
+    eps: float,
+    sigma: float,
+    g0: Array,
+    g: Array,
+    xi: Array,
+    offset_log: Array | None = None,
 ) -> None:
     """:class:`RegimeWarning` naming ``xi`` or ``g`` when the start is far from the relative
-    equilibrium ``g0 exp(t sigma xi_re)`` (see the module docstring)."""
+    equilibrium ``g0 exp(t sigma xi_re)`` (see the module docstring). ``offset_log``:
+    ``log(g0^-1 g)`` when the caller has computed it (else computed here)."""
     G, scale = system.group, system.scale
     unit = scale.norm(system.xi_re)
     deviation = scale.norm(np.asarray(xi, dtype=float) - sigma * system.xi_re) / unit
@@ -68,7 +75,9 @@ def check_start(
             ),
             stacklevel=3,
         )
-    offset = scale.norm(G.log(G.inverse(g0) @ np.asarray(g, dtype=float))) / unit
+    if offset_log is None:
+        offset_log = G.log(G.inverse(g0) @ np.asarray(g, dtype=float))
+    offset = scale.norm(offset_log) / unit
     if offset > eps:
         warnings.warn(
             RegimeWarning(

@@ -171,6 +171,20 @@ class AnalyticSignal:
             terms.append(_Term(first.left, first.exponential, first.kappa, first.shift, merged))
         return AnalyticSignal(self.dim, tuple(terms))
 
+    def sample(self, grid: SampleGrid) -> Array:
+        """The signal at the times of ``grid``, ``(len(grid.t), dim)``: the same numbers as
+        ``self(grid.t)``, with the grid's cached ``sin``/``cos`` tables and exponentials."""
+        t = grid.t
+        out = np.zeros((t.shape[0], self.dim))
+        for term in self.terms:
+            sines, cosines = grid.trig(term.series.nu)
+            p = sines @ term.series.sin + cosines @ term.series.cos  # (T, k)
+            if term.exponential is not None and term.kappa != 0.0:
+                E = grid.exponential(term.exponential, term.kappa, term.shift)
+                p = np.einsum("tij,tj->ti", E, p)
+            out += p if term.left is None else p @ term.left.T
+        return out
+
     def __call__(self, t: Array | float) -> Array:
         scalar = np.ndim(t) == 0
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -186,3 +200,58 @@ class AnalyticSignal:
                 p = np.einsum("tij,tj->ti", E, p)
             out += p if term.left is None else p @ term.left.T
         return out[0] if scalar else out
+
+
+class SampleGrid:
+    """Fixed sampling times ``t`` for :meth:`AnalyticSignal.sample`, with the quantities that
+    depend only on ``t`` cached: ``sin(nu t)``, ``cos(nu t)`` per frequency vector ``nu`` and
+    ``e^{kappa X (t + shift)}`` per ``(X, kappa, shift)``.
+
+    For a caller that evaluates many signals at the same times (the scripted agent samples every
+    primitive's controls at the midpoints of its steps): the values are computed by the same
+    operations as :meth:`AnalyticSignal.__call__` and are bitwise equal to them. Each cache holds
+    at most ``max_entries`` items (emptied when full).
+
+    Args:
+        t: 1-D array of finite times.
+        max_entries: the bound of each cache (``>= 1``).
+    """
+
+    def __init__(self, t: Array, max_entries: int = 64) -> None:
+        t = np.array(t, dtype=float)
+        if t.ndim != 1 or not np.all(np.isfinite(t)):
+            raise ValueError(f"t must be a 1-D array of finite times, got shape {t.shape}")
+        if isinstance(max_entries, bool) or not isinstance(max_entries, int) or max_entries < 1:
+            raise ValueError(f"max_entries must be an integer >= 1, got {max_entries!r}")
+        t.setflags(write=False)
+        self.t = t
+        self.max_entries = max_entries
+        self._trig: dict[bytes, tuple[Array, Array]] = {}
+        self._exp: dict[tuple[int, str, str], tuple[SpectralExponential, Array]] = {}
+
+    def trig(self, nu: Array) -> tuple[Array, Array]:
+        """``(sin(t nu^T), cos(t nu^T))``, each ``(len(t), len(nu))`` (read-only)."""
+        nu = np.asarray(nu, dtype=float)
+        key = nu.tobytes()
+        hit = self._trig.get(key)
+        if hit is None:
+            phase = np.multiply.outer(self.t, nu)
+            hit = (np.sin(phase), np.cos(phase))
+            for array in hit:
+                array.setflags(write=False)
+            if len(self._trig) >= self.max_entries:
+                self._trig.clear()
+            self._trig[key] = hit
+        return hit
+
+    def exponential(self, exponential: SpectralExponential, kappa: float, shift: float) -> Array:
+        """``e^{kappa X (t + shift)}`` of ``exponential`` (``X``), ``(len(t), k, k)`` (read-only)."""
+        key = (id(exponential), float(kappa).hex(), float(shift).hex())  # exact
+        hit = self._exp.get(key)
+        if hit is None or hit[0] is not exponential:
+            E = exponential(kappa * (self.t + shift))
+            E.setflags(write=False)
+            if len(self._exp) >= self.max_entries:
+                self._exp.clear()
+            hit = self._exp[key] = (exponential, E)  # the reference keeps id(exponential) unique
+        return hit[1]

@@ -20,7 +20,13 @@ import numpy as np
 
 from ..mechanics import MechanicalSystem
 from ..validation import finite, finite_array
-from .frequencies import DEFAULT_SPAN_TOL, ForcingFrequencies, forcing_frequencies, lambda_of_Z
+from .frequencies import (
+    DEFAULT_SPAN_TOL,
+    ForcingFrequencies,
+    forcing_frequencies,
+    lambda_of_Z,
+    upper_pairs,
+)
 from .signals import AnalyticSignal, TrigSeries
 from .system_data import system_data
 from .transform import F_Q_inverse
@@ -132,6 +138,12 @@ class _SpeedTables:
     diff_matrix: Array  # (2K+1, K*K): cosine coefficients of sin(f s) sin(g s) products (x2)
     pair_weights_flat: Array  # (2K+1 * m * m,): 1 for j < k, 1/2 for j = k, 0 for j > k
     upper: Array  # (m, m): 1 for j < k
+    # the amplitude updates of y (lambda_jk at row beta_jk - 1, column j; j != k, in row-major
+    # order) and of gamma (gamma_ih at row alpha_ih - 1, column i; alpha_ih != 0, row-major)
+    beta_pairs: tuple[Array, Array]
+    beta_cells: tuple[Array, Array]
+    alpha_pairs: tuple[Array, Array]
+    alpha_cells: tuple[Array, Array]
 
 
 _TABLE_LIMIT = 256
@@ -165,9 +177,12 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
         upper = np.triu(np.ones((m, m)), 1)
         constant = data.tables[("products", K, m)] = (
             diff.reshape(2 * K + 1, K * K),
-            upper + 0.5 * np.eye(m),
+            np.tile((upper + 0.5 * np.eye(m)).reshape(-1), 2 * K + 1),
             upper,
+            np.nonzero(~np.eye(m, dtype=bool)),  # the pairs j != k in row-major order
         )
+    jj, kk = constant[3]
+    ii, hh = np.nonzero(freq.alpha != 0)
     tables = _SpeedTables(
         frequencies=freq,
         used=used,
@@ -175,8 +190,12 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
         AdB_flat=AdB_flat,
         FA_S=FA_S,
         diff_matrix=constant[0],
-        pair_weights_flat=np.tile(constant[1].reshape(-1), 2 * K + 1),
+        pair_weights_flat=constant[1],
         upper=constant[2],
+        beta_pairs=(jj, kk),
+        beta_cells=(freq.beta[jj, kk] - 1, jj),
+        alpha_pairs=(ii, hh),
+        alpha_cells=(freq.alpha[ii, hh] - 1, ii),
     )
     if len(data.tables) >= _TABLE_LIMIT:
         data.tables.clear()
@@ -192,13 +211,11 @@ def decompose_eta(system: MechanicalSystem, eta: Array) -> tuple[Array, Array, f
     """
     data = system_data(system)
     m = system.m
-    pairs = [(j, k) for j in range(m) for k in range(j + 1, m)]
     Phi = data.Phi
     coefficients = data.Phi_pinv @ eta
     z = coefficients[:m]
     Z = np.zeros((m, m))
-    for (j, k), value in zip(pairs, coefficients[m:]):
-        Z[j, k] = value
+    Z[upper_pairs(m)] = coefficients[m:]  # pairs j < k in row-major order
     d = Phi @ coefficients - eta
     residual = math.sqrt(float(d @ d)) / max(1.0, math.sqrt(float(eta @ eta)))
     return z, Z, residual
@@ -242,10 +259,8 @@ def speed_inversion(
 
     # y_j(t) = sum_k lambda_jk sin(beta_jk t), as sine amplitudes on frequencies 1..K
     amplitudes = np.zeros((K, m))
-    for j in range(m):
-        for k in range(m):
-            if j != k and lam[j, k] != 0.0:
-                amplitudes[freq.beta[j, k] - 1, j] += lam[j, k]
+    # amplitudes[beta_jk - 1, j] += lambda_jk over j != k (adding the zeros changes no entry)
+    np.add.at(amplitudes, tables.beta_cells, lam[tables.beta_pairs])
 
     # (5): calA gamma = - int_0^{2pi} Ad_{exp(s sigma xi_re)} B y(s) ds, gamma_ih = 0 where alpha_ih = 0
     rhs5 = -(tables.AdB_flat @ amplitudes.reshape(-1))
@@ -261,10 +276,8 @@ def speed_inversion(
             f"(Definition 4), relative residual {residual_5:.2e}"
         )
     gamma = gamma_flat.reshape(r, m).T  # gamma[i, h]
-    for i in range(m):
-        for h in range(r):
-            if freq.alpha[i, h] != 0:
-                amplitudes[freq.alpha[i, h] - 1, i] += gamma[i, h]
+    # amplitudes[alpha_ih - 1, i] += gamma_ih where alpha_ih != 0
+    np.add.at(amplitudes, tables.alpha_cells, gamma[tables.alpha_pairs])
 
     # (6): products w_j w_k as cosine series on frequencies 0..2K:
     # sin(f s) sin(g s) = (cos((f - g) s) - cos((f + g) s)) / 2

@@ -16,13 +16,19 @@ import numpy as np
 
 from ..mechanics import MechanicalSystem
 from ..validation import finite, finite_array
-from .signals import AnalyticSignal, TrigSeries
+from .signals import AnalyticSignal, TrigSeries, _Term
 from .system_data import system_data
 from .transform import F_Q_inverse
 
 Array = np.ndarray
 
 ASSUMPTIONS = ("assumption_1", "assumption_4")
+
+# the frequencies of the control's two series (shared, read-only)
+_NU_0_2 = np.array([0.0, 2.0])
+_NU_2 = np.array([2.0])
+_NU_0_2.setflags(write=False)
+_NU_2.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -64,16 +70,22 @@ class ConfigurationInversion:
         """``u = eps u^1 + eps^2 u^2 = eps^2 u^2``."""
         # u2 = F^{-1}[w2] = (-sigma Q + X) e^{X t} p(t) + e^{X t} p_dot(t), X = -sigma M,
         # p(t) = mu (1 - cos 2t) / (2 pi): two terms sharing one exponential
+        # (the terms built directly: the signal (L @ exp_times(p)) + exp_times(p_dot))
         data = system_data(self.system)
         c = (eps * eps / (2.0 * math.pi)) * self.mu
         m = c.shape[0]
-        p = TrigSeries(np.array([0.0, 2.0]), np.zeros((2, m)), np.vstack([c, -c]))
-        p_dot = TrigSeries(np.array([2.0]), (2.0 * c)[None, :], np.zeros((1, m)))
+        cosines = np.empty((2, m))
+        cosines[0] = c
+        cosines[1] = -c
+        p = TrigSeries(_NU_0_2, np.zeros((2, m)), cosines)
+        p_dot = TrigSeries(_NU_2, (2.0 * c)[None, :], np.zeros((1, m)))
         X = -self.sigma * data.M_matrix
         L = -self.sigma * data.Q_matrix + X
-        return (
-            L @ AnalyticSignal.exp_times(data.exp_M_form, -self.sigma, 0.0, p)
-        ) + AnalyticSignal.exp_times(data.exp_M_form, -self.sigma, 0.0, p_dot)
+        exponential, kappa = data.exp_M_form, float(-self.sigma)
+        return AnalyticSignal(
+            m,
+            (_Term(L, exponential, kappa, 0.0, p), _Term(None, exponential, kappa, 0.0, p_dot)),
+        )
 
     def b2(self, t: Array) -> Array:
         """``b^2(t) = B u^2(t)``, shape ``(len(t), n)``."""

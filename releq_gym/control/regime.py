@@ -64,7 +64,7 @@ def check_start(
     equilibrium ``g0 exp(t sigma xi_re)`` (see the module docstring). ``offset_log``:
     ``log(g0^-1 g)`` when the caller has computed it (else computed here)."""
     G, scale = system.group, system.scale
-    unit = scale.norm(system.xi_re)
+    unit = system.cached("control.xi_re_norm", lambda: scale.norm(system.xi_re))
     deviation = scale.norm(np.asarray(xi, dtype=float) - sigma * system.xi_re) / unit
     if deviation > eps:
         warnings.warn(

@@ -27,7 +27,7 @@ from .frequencies import (
     lambda_of_Z,
     upper_pairs,
 )
-from .signals import AnalyticSignal, TrigSeries
+from .signals import AnalyticSignal, TrigSeries, _Term
 from .system_data import system_data
 from .transform import F_Q_inverse
 
@@ -37,6 +37,9 @@ Array = np.ndarray
 SOLVE_TOL = 1e-6
 
 ASSUMPTIONS = ("standing", "assumption_1", "assumption_2", "assumption_3")
+
+_NU_0 = np.zeros(1)  # the frequency of the constant series (shared, read-only)
+_NU_0.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -105,16 +108,22 @@ class SpeedInversion:
         """``u = eps u^1 + eps^2 u^2`` on ``[0, 2 pi]`` (Proposition 2's input)."""
         # eps u1 = eps (-sigma Q w1 + w1_dot): one trigonometric series; eps^2 u2: one exponential term
         a = self.w1_sine_amplitudes  # (K, m)
-        nu = np.arange(1.0, a.shape[0] + 1.0)
+        K, m = a.shape
+        nu = np.arange(1.0, K + 1.0)
         data = system_data(self.system)
         trig = TrigSeries(nu, -eps * self.sigma * (a @ data.Q_matrix.T), eps * nu[:, None] * a)
         constant = TrigSeries(
-            np.zeros(1),
-            np.zeros((1, a.shape[1])),
+            _NU_0,
+            np.zeros((1, m)),
             ((eps * eps / (2.0 * math.pi)) * (self.chi + self.z))[None, :],
         )
-        return AnalyticSignal.trig(trig) + AnalyticSignal.exp_times(
-            data.exp_Q_form, self.sigma, -2.0 * math.pi, constant
+        # AnalyticSignal.trig(trig) + AnalyticSignal.exp_times(exp_Q, sigma, -2 pi, constant)
+        return AnalyticSignal(
+            m,
+            (
+                _Term(None, None, 0.0, 0.0, trig),
+                _Term(None, data.exp_Q_form, float(self.sigma), -2.0 * math.pi, constant),
+            ),
         )
 
     def b1(self, t: Array) -> Array:

@@ -73,6 +73,11 @@ def reference_actions(
         g0 = result.g0_next
 
 
+def system_of(env_id: str) -> Any:
+    base: Any = gym.make(env_id).unwrapped
+    return base.system
+
+
 def agent_actions(env_id: str, seed: int, **kwargs: Any) -> tuple[np.ndarray, float]:
     env = gym.make(env_id)
     agent = SpeedControlAgent(env, **kwargs)
@@ -134,7 +139,7 @@ def random_signal(rng: np.random.Generator, system: Any) -> AnalyticSignal:
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_sample_grid_is_bitwise_direct_evaluation(env_id):
-    system: Any = gym.make(env_id).unwrapped.system
+    system = system_of(env_id)
     rng = np.random.default_rng(5)
     t = (np.arange(64) + 0.5) * (2.0 * math.pi / 64)
     grid = SampleGrid(t)
@@ -150,7 +155,7 @@ def test_sample_grid_caches_are_bounded_and_keyed_exactly():
     for nu in range(5):
         grid.trig(np.array([float(nu)]))
     assert len(grid._trig) <= 2
-    system: Any = gym.make("ReleqSatellite-v0").unwrapped.system
+    system = system_of("ReleqSatellite-v0")
     exponential = system_data(system).exp_Q_form
     first = grid.exponential(exponential, 0.3, 0.0)
     assert grid.exponential(exponential, 0.3, 0.0) is first  # a hit
@@ -179,7 +184,7 @@ def test_change_speed_memos_return_what_recomputing_returns():
     once after the memos are emptied give bitwise the same result, and a different start is not
     answered from the memo."""
     cs = sys.modules["releq_gym.control.change_speed"]
-    system: Any = gym.make("ReleqUnderwaterVehicle-v0").unwrapped.system
+    system = system_of("ReleqUnderwaterVehicle-v0")
     G = system.group
     rng = np.random.default_rng(2)
     g0 = G.exp(0.01 * rng.standard_normal(system.n))

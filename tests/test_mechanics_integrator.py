@@ -55,21 +55,27 @@ def test_fourth_order_convergence(name):
     assert np.all(slopes > 3.6), slopes  # fourth order in velocity and configuration
 
 
-@pytest.mark.parametrize("name", SYSTEMS)
+@pytest.mark.parametrize("name", GENERAL_SYSTEMS)
 def test_kernel_matches_reference(name):
-    s = SYSTEMS[name]
+    """The compiled block integrator == the NumPy reference, over more than one block (70 systems,
+    blocks of 64) and with a tenth of the systems fast enough that their stage exponentials leave
+    the series' range (the closed-form fix-up)."""
+    s = GENERAL_SYSTEMS[name]
     code, I, Iinv = kernel_arrays(s)
     rng = np.random.default_rng(1)
-    N = 5
-    xi = rng.normal(size=(N, 3))
-    u = rng.normal(size=(N, 2))
-    g = np.stack([s.group.exp(v) for v in rng.normal(size=(N, 3))])
+    N, n = 70, s.n
+    xi = rng.normal(size=(N, n))
+    xi[::10] *= 12.0  # |theta| of a stage ~ 0.5 rad: outside the series' range
+    u = rng.normal(size=(N, s.m))
+    g = np.stack([s.group.exp(v) for v in rng.normal(size=(N, n))])
     g_ref, xi_ref = g.copy(), xi.copy()
-    for _ in range(50):
+    for _ in range(20):
         rkmk4_batch(code, I, Iinv, g, xi, u @ s.forces.T, 0.1, 3)
         for i in range(N):
             g_ref[i], xi_ref[i] = rkmk4_step(s, g_ref[i], xi_ref[i], u[i], 0.1, 3)
-    assert np.abs(g - g_ref).max() < 1e-12 and np.abs(xi - xi_ref).max() < 1e-12
+    scale = np.abs(xi_ref).max(axis=1, keepdims=True) + 1.0
+    assert np.abs(xi - xi_ref).max() < 1e-12 * scale.max()
+    assert np.abs(g - g_ref).max() < 1e-11 * scale.max()
 
 
 @pytest.mark.parametrize("name", ["satellite", "planar"])

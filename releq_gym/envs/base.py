@@ -177,7 +177,9 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         buffer[0] = action
         c = self._config
         if (
-            c.task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active)
+            c.task_step_serial(
+                c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active
+            )
             >= 0
         ):
             raise ValueError(f"action must be finite, got {action!r}")

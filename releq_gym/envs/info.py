@@ -6,7 +6,9 @@ Three shapes of the same content:
 * :func:`batched_info` -- the vector environment's ``info`` (arrays with a leading batch axis);
 * :func:`row_infos` -- one single-environment ``info`` per requested row of a batch (what SB3
   consumes; the native vector environment offers it as ``info_dicts``, so the SB3 adapter does not
-  have to split the batched arrays).
+  have to split the batched arrays);
+* :class:`LazyInfo` -- the vector environment's default step ``info``: :func:`batched_info` built on
+  its first read.
 
 Every array is a view of one private copy of the state taken at the call, so later steps never
 change a returned ``info``. The default layout is that of ``n = 3`` (:data:`~.layout.LAYOUT_3`);
@@ -18,7 +20,7 @@ change a returned ``info``. The default layout is that of ``n = 3`` (:data:`~.la
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, MutableMapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -45,7 +47,7 @@ from .layout import (
     TaskLayout,
 )
 
-__all__ = ["INFO_KEYS", "batched_info", "make_row_info", "row_info", "row_infos"]
+__all__ = ["INFO_KEYS", "LazyInfo", "batched_info", "make_row_info", "row_info", "row_infos"]
 
 Field = tuple[str, Any, tuple[int, ...], str]
 
@@ -197,3 +199,79 @@ def row_infos(
             column = _column(s, dt, field)
             columns.append(list(column) if field[3] == "array" else column.tolist())
     return [dict(zip(names, values, strict=True)) for values in zip(*columns, strict=True)]
+
+
+class LazyInfo(MutableMapping[str, Any]):
+    """A vector environment's ``info`` of one step, built on its first read.
+
+    The keys are those of :func:`batched_info` plus their ``"_key"`` masks (and whatever a
+    wrapper sets); reading a value builds all of them, from the state as it was at that step. It
+    can be read until the environment steps or resets again: reading it later raises
+    ``RuntimeError`` (a copy taken by ``dict(info)`` before the next step stays valid), so it never
+    shows a later step's values. Setting and deleting keys work as on a dict.
+    """
+
+    __slots__ = ("_build", "_data", "_extra", "_generation", "_keys", "_owner")
+
+    def __init__(
+        self, owner: Any, generation: int, keys: Sequence[str], build: Callable[[], dict[str, Any]]
+    ) -> None:
+        self._owner = owner
+        self._generation = generation
+        self._keys = keys
+        self._build = build
+        self._data: dict[str, Any] | None = None
+        self._extra: dict[str, Any] = {}
+
+    @property
+    def built(self) -> bool:
+        """Whether the values have been built (by a read)."""
+        return self._data is not None
+
+    def _values(self) -> dict[str, Any]:
+        if self._data is None:
+            if self._owner.info_generation != self._generation:
+                raise RuntimeError(
+                    "this info belongs to an earlier step of the vector environment, which has "
+                    "stepped or reset since: read it before the next step (or copy it with "
+                    "dict(info)), or make the environment with info='full'"
+                )
+            data = self._build()
+            data.update(self._extra)
+            self._data = data
+            self._extra = {}
+        return self._data
+
+    def __getitem__(self, key: str) -> Any:
+        if self._data is None and key in self._extra:
+            return self._extra[key]
+        return self._values()[key]
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        if self._data is None:
+            self._extra[key] = value
+        else:
+            self._data[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        del self._values()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        if self._data is not None:
+            return iter(self._data)
+        return iter([*self._keys, *(k for k in self._extra if k not in self._keys)])
+
+    def __len__(self) -> int:
+        if self._data is not None:
+            return len(self._data)
+        return len(self._keys) + sum(k not in self._keys for k in self._extra)
+
+    def __contains__(self, key: object) -> bool:
+        if self._data is not None:
+            return key in self._data
+        return key in self._keys or key in self._extra
+
+    def __repr__(self) -> str:
+        if self._data is None and self._owner.info_generation != self._generation:
+            return f"LazyInfo(<expired: step {self._generation}>)"
+        return f"LazyInfo({self._values()!r})"

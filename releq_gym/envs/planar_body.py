@@ -245,7 +245,8 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
 
     The same task, keywords, limits and time limit as :class:`PlanarBodyEnv` (every sub-environment
     reproduces it bit for bit for the same seeds and actions) plus ``num_envs`` (at most
-    ``10**7``); Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
+    ``10**7``), ``info``
+    (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built) and ``num_threads``; Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
     ``info``) as documented in :mod:`releq_gym.envs.vector`. It does not render.
     """
 
@@ -255,6 +256,8 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
         *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
+        info: str = "lazy",
+        num_threads: int | None = None,
         mass: float = 1.0,
         inertia: float = 1.0,
         arm: float = 1.0,
@@ -274,6 +277,8 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
             num_envs,
             max_episode_steps=max_episode_steps,
             render_mode=render_mode,
+            info=info,
+            num_threads=num_threads,
             parameters="mass, inertia, arm",
             steps_per_period=steps_per_period,
             substeps=substeps,

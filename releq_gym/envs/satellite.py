@@ -210,7 +210,8 @@ class SatelliteVectorEnv(ReleqVectorEnv):
 
     The same task, keywords, limits and time limit as :class:`SatelliteEnv` (every sub-environment
     reproduces it bit for bit for the same seeds and actions) plus ``num_envs`` (at most
-    ``10**7``); Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
+    ``10**7``), ``info``
+    (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built) and ``num_threads``; Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
     ``info``) as documented in :mod:`releq_gym.envs.vector`. It does not render.
     """
 
@@ -220,6 +221,8 @@ class SatelliteVectorEnv(ReleqVectorEnv):
         *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
+        info: str = "lazy",
+        num_threads: int | None = None,
         inertia: Sequence[float] = (1.0, 2.0, 3.0),
         steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
         substeps: int = DEFAULT_SUBSTEPS,
@@ -236,6 +239,8 @@ class SatelliteVectorEnv(ReleqVectorEnv):
             num_envs,
             max_episode_steps=max_episode_steps,
             render_mode=render_mode,
+            info=info,
+            num_threads=num_threads,
             parameters="inertia",
             steps_per_period=steps_per_period,
             substeps=substeps,

@@ -190,7 +190,8 @@ class UnderwaterVehicleVectorEnv(ReleqVectorEnv):
     vectorization_mode="vector_entry_point")``).
 
     The same task, keywords, limits and time limit as :class:`UnderwaterVehicleEnv` (every
-    sub-environment reproduces it bit for bit for the same seeds and actions) plus ``num_envs``;
+    sub-environment reproduces it bit for bit for the same seeds and actions) plus ``num_envs``, ``info``
+    (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built) and ``num_threads``;
     Gymnasium 1.x vector semantics as documented in :mod:`releq_gym.envs.vector`. It does not
     render.
     """
@@ -201,6 +202,8 @@ class UnderwaterVehicleVectorEnv(ReleqVectorEnv):
         *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
+        info: str = "lazy",
+        num_threads: int | None = None,
         inertia: Sequence[float] = UNDERWATER_INERTIA,
         masses: Sequence[float] = UNDERWATER_MASSES,
         steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
@@ -218,6 +221,8 @@ class UnderwaterVehicleVectorEnv(ReleqVectorEnv):
             num_envs,
             max_episode_steps=max_episode_steps,
             render_mode=render_mode,
+            info=info,
+            num_threads=num_threads,
             parameters="inertia, masses",
             steps_per_period=steps_per_period,
             substeps=substeps,

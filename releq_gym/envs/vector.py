@@ -13,8 +13,15 @@ Gymnasium 1.x vector API, as :class:`gymnasium.envs.classic_control.cartpole.Car
 * ``reset(options={"reset_mask": mask})`` resets only the sub-environments where ``mask`` is
   True (other options are passed to each of them, as the single environment's ``reset``).
 * ``info`` holds batched arrays (leading axis ``N``) under the single environment's keys, plus
-  the ``"_key"`` boolean masks of ``SyncVectorEnv``; :meth:`ReleqVectorEnv.info_dicts` gives the
-  same content as one single-environment dict per sub-environment (for SB3).
+  the ``"_key"`` boolean masks of ``SyncVectorEnv``, built only when asked (the ``info`` keyword):
+  ``"lazy"`` (default) returns a :class:`~releq_gym.envs.info.LazyInfo` that builds them on its
+  first read, readable until the next ``step``/``reset``; ``"full"`` builds a plain dict every
+  step; ``"none"`` returns ``{}`` (as ``CartPoleVectorEnv``). :meth:`ReleqVectorEnv.controller_state`
+  gives the same arrays for the latest step on demand, and :meth:`ReleqVectorEnv.info_dicts` the
+  same content as one single-environment dict per sub-environment (what SB3's adapter reads).
+* The compiled step runs on ``num_threads`` threads (default: ``RELEQ_NUM_THREADS``, else the
+  cores; one thread below 256 sub-environments per thread), with the same numbers bit for bit
+  for any thread count (:mod:`releq_gym.envs.threads`).
 * ``step`` before the first ``reset`` raises ``RuntimeError``; a ``reset`` with rejected
   ``options`` raises before seeding or drawing.
 
@@ -36,8 +43,12 @@ from ..mechanics import MechanicalSystem
 from ..validation import positive_int
 from .attributes import TaskAttributes
 from .config import TaskConfig
-from .info import batched_info, row_infos
+from .info import LazyInfo, batched_info, row_infos
 from .layout import INFO_KEYS
+from .threads import resolve_threads
+
+#: The values of the ``info`` keyword.
+INFO_MODES = ("lazy", "full", "none")
 
 #: The largest batch (the state alone takes 304 bytes per sub-environment).
 MAX_NUM_ENVS = 10**7
@@ -59,6 +70,8 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         *,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
+        info: str = "lazy",
+        num_threads: int | None = None,
         parameters: str = "the system's parameters",
         **task_kwargs: Any,
     ) -> None:
@@ -70,6 +83,13 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 "the native vector environment does not render; render a single environment "
                 "(gym.make(id, render_mode=...)) instead"
             )
+        if not isinstance(info, str) or info not in INFO_MODES:
+            raise ValueError(f"info must be one of {list(INFO_MODES)}, got {info!r}")
+        self.info_mode = info
+        #: Threads of a compiled step (see :mod:`releq_gym.envs.threads`).
+        self.num_threads = resolve_threads(num_threads)
+        #: Counts steps and resets; a :class:`LazyInfo` of an earlier count can no longer be read.
+        self.info_generation = 0
         self.render_mode = None
         self._config = TaskConfig(
             system, max_episode_steps=max_episode_steps, parameters=parameters, **task_kwargs
@@ -88,6 +108,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self._actions = np.zeros((n, system.m))
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
+        self._info_keys = (*INFO_KEYS, *("_" + key for key in INFO_KEYS))
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._was_reset = False
 
@@ -159,6 +180,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
             c.sample_reset(self._rngs[i], parsed, self._state[i])
+        self.info_generation += 1
         c.task_reset(c.code, c.params, self._state, self._obs, mask)
         self._autoreset[mask] = False
         self._was_reset = True
@@ -177,7 +199,10 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         auto = self._autoreset
         resetting = bool(auto.any())
         active = ~auto if resetting else self._all
-        bad = c.task_step(c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active)
+        self.info_generation += 1
+        bad = c.task_step(
+            c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active, self.num_threads
+        )
         if bad >= 0:
             raise ValueError(
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
@@ -198,7 +223,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             rewards,
             terminated,
             truncated,
-            self._info(np.ones(self.num_envs, dtype=np.bool_)),
+            self._info(self._all),
         )
 
     def _coerce_actions(self, actions: Any) -> np.ndarray:
@@ -210,10 +235,22 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             raise ValueError(f"actions must have shape {self._actions.shape}, got {a.shape}")
         return a
 
-    def _info(self, mask: np.ndarray) -> dict[str, Any]:
+    def _info(self, mask: np.ndarray) -> Any:
+        """The ``info`` of the latest step or reset (``mask``: the sub-environments it covers)."""
+        mode = self.info_mode
+        if mode == "none":
+            return {}
+        if mode == "lazy":
+            return LazyInfo(
+                self, self.info_generation, self._info_keys, lambda: self._full_info(mask)
+            )
+        return self._full_info(mask)
+
+    def _full_info(self, mask: np.ndarray) -> dict[str, Any]:
         info: dict[str, Any] = batched_info(self._state, self._config.dt, self._layout)
+        masks = mask.copy()
         for key in INFO_KEYS:
-            info["_" + key] = mask
+            info["_" + key] = masks
         return info
 
     def close_extras(self, **kwargs: Any) -> None:

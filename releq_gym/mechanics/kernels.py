@@ -1,14 +1,30 @@
-"""Compiled (numba) batched twin of :func:`~releq_gym.mechanics.integrator.rkmk4_step`.
+"""Compiled (numba) twin of :func:`~releq_gym.mechanics.integrator.rkmk4_step` over blocks of systems.
 
-Arrays are batch-major ``g: (N, 3, 3)``, ``xi: (N, 3)``, ``Fu: (N, 3)`` (the force ``F u`` in the
-dual basis) and are updated in place, so that one kernel serves a batch of 8192 environments and a
-single environment (``N = 1``) alike. The system enters through ``I``, ``I^{-1}`` and the group's
-``kernel_code`` (:attr:`releq_gym.lie.MatrixLieGroup.kernel_code`), which selects the group's
-closed forms (bracket, exp, Ad), written out per group because a generic structure-constant loop
-costs about three times as much. Supported: SO(3) (code 0) and SE(2) (code 1) by
-:func:`step_body` (3-vectors, 3x3 matrices, kept in registers), and SE(3) (code 2, ``xi = (omega,
-v)``, 4x4 matrices) by :func:`step_body_se3`, the same RKMK4 step with the SE(3) closed forms on
-6-vectors held in small scratch arrays.
+**Layout.** The integrator works on *blocks* of up to :data:`BLOCK` systems held as a structure of
+arrays: one flat float64 scratch array ``W`` in which every scalar component (an entry of ``g``,
+of ``xi``, of the force, of a stage's exponential, ...) is a row of ``BLOCK`` consecutive lanes,
+``W[row * BLOCK + j]`` for lane ``j``. Every loop of the integrator runs over the lanes of a block
+with the same straight-line arithmetic in each lane, at constant distances between rows, so the
+compiler turns it into packed SIMD code (``vfmadd...pd``; ``tests/test_kernel_vectorized.py``
+checks the machine code), and a block's whole state stays in the L1 cache through all substeps
+and stages. Row offsets: :data:`ROWS_3` (SO(3), SE(2): 3-vectors, 3x3 matrices) and
+:data:`ROWS_SE3` (SE(3): 6-vectors, ``g`` as ``R`` row-major and ``p``).
+
+**Exponentials.** In the vector lanes every stage's exponential takes its Taylor series in
+``t^2`` (``t`` the rotation angle; 7 terms, truncation error below 1e-19 relative for
+``t^2 < 0.09``, i.e. exact to rounding; no sqrt, sin or cos); a scalar pass afterwards recomputes
+the closed form in the few lanes with ``t^2 >= 0.09`` (a control step at ``|xi| < 6`` has none).
+
+**Groups.** The system enters through ``I``, ``I^{-1}`` and the group's ``kernel_code``
+(:attr:`releq_gym.lie.MatrixLieGroup.kernel_code`), which selects the group's closed forms
+(bracket, exp, ``Ad^T``), written out per group: SO(3) (code 0) and SE(2) (code 1) by
+:func:`integrate_block`, SE(3) (code 2, ``xi = (omega, v)``) by :func:`integrate_block_se3`. On
+SE(2) the rotation block of ``g`` is renormalised after each substep (first-order, exact to
+rounding), so that it stays orthogonal to rounding over any number of steps.
+
+:func:`rkmk4_batch` applies them to batch-major arrays ``g: (N, k, k)``, ``xi: (N, n)``; the
+environments' task kernels (:mod:`releq_gym.envs.task_kernels`) call the block integrators
+directly, fused with the task's own work on the same block.
 """
 
 from __future__ import annotations
@@ -24,82 +40,192 @@ from .system import MechanicalSystem
 
 #: The groups whose closed forms the kernels contain, by ``group.kernel_code``.
 SUPPORTED_GROUPS = {SO3.kernel_code: SO3, SE2.kernel_code: SE2, SE3.kernel_code: SE3}
-#: ``kernel_code`` of SE(3), whose step is :func:`step_body_se3`.
+#: ``kernel_code`` of SE(3), whose block integrator is :func:`integrate_block_se3`.
 SE3_CODE = SE3.kernel_code
-_TWELFTH = 1.0 / 12.0
-_JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True)
-
-
-# Below this squared angle the exponential's coefficients come from their Taylor polynomials in
-# t^2 (7 terms, truncation error < 1e-19 relative, i.e. exact to rounding): no sqrt, sin or cos.
-# Every RKMK stage of a control step at |xi| < 6 takes this branch, which makes a substep about
-# twice as fast as with libm calls.
+#: Lanes per block: 64 float64 per row; a block's scratch is 40 rows (20 KiB) for n = 3 and
+#: 67 rows (34 KiB) for SE(3), inside a 48 KiB L1 data cache.
+BLOCK = 64
+_B = BLOCK
+# The integrators' arithmetic may be contracted to fused multiply-adds and reassociated (not
+# nnan/ninf: non-finite states must propagate as they are). Every lane runs the same code, so a
+# system's result does not depend on its lane or on the batch size (tested bitwise).
+FAST: set[str] = {"nsz", "arcp", "contract", "afn", "reassoc"}
+_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
+# the series branch of the exponentials: t^2 below this (7 Taylor terms exact to rounding)
 _SERIES_T2 = 0.09
 
 
+#: Row offsets of a block for n = 3 (SO(3), SE(2)): inputs ``G`` (9: ``g`` row-major), ``X``
+#: (3: ``xi``), ``F`` (3: the force ``F u`` in the dual basis); scratch ``E`` (9: a stage's
+#: exponential), ``TH`` (theta), ``LA`` (lambda), ``L`` (momentum at the substep's start),
+#: ``KS``/``JS`` (the RK sums of the stages' slopes), ``T2`` (theta's squared angle); ``WIDTH``
+#: rows in all.
+ROWS_3 = dict(G=0, X=9, F=12, E=15, TH=24, LA=27, L=30, KS=33, JS=36, T2=39, WIDTH=40)
+#: Row offsets of a block for SE(3): ``G`` (12: ``R`` row-major, then ``p``), ``X`` (6), ``F``
+#: (6), then the scratch rows of :data:`ROWS_3` at widths 12 (``E``: ``R`` and ``V(omega) v``)
+#: and 6.
+ROWS_SE3 = dict(G=0, X=12, F=18, E=24, TH=36, LA=42, L=48, KS=54, JS=60, T2=66, WIDTH=67)
+# compile-time constants (numba freezes module globals)
+_R3_G, _R3_X, _R3_F, _R3_E, _R3_TH = (ROWS_3[k] for k in ("G", "X", "F", "E", "TH"))
+_R3_LA, _R3_L, _R3_KS, _R3_JS, _R3_T2 = (ROWS_3[k] for k in ("LA", "L", "KS", "JS", "T2"))
+_R3_WIDTH = ROWS_3["WIDTH"]
+_R6_G, _R6_X, _R6_F, _R6_E, _R6_TH = (ROWS_SE3[k] for k in ("G", "X", "F", "E", "TH"))
+_R6_LA, _R6_L, _R6_KS, _R6_JS, _R6_T2 = (ROWS_SE3[k] for k in ("LA", "L", "KS", "JS", "T2"))
+_R6_WIDTH = ROWS_SE3["WIDTH"]
+
+
+# ---------------------------------------------------------------------------- shared pieces
 @nb.njit(**_JIT, inline="always")
-def _sinc_coefficients(t2):
-    """``(sin t / t, (1 - cos t) / t^2)`` as functions of ``t2 = t^2``."""
-    if t2 < _SERIES_T2:
-        # Horner: sum_k (-t2)^k / (2k+1)!  and  sum_k (-t2)^k / (2k+2)!,  k = 0..6
-        a = 1.0 / 6227020800.0
-        a = a * t2 - 1.0 / 39916800.0
-        a = a * t2 + 1.0 / 362880.0
-        a = a * t2 - 1.0 / 5040.0
-        a = a * t2 + 1.0 / 120.0
-        a = a * t2 - 1.0 / 6.0
-        a = a * t2 + 1.0
-        b = 1.0 / 87178291200.0
-        b = b * t2 - 1.0 / 479001600.0
-        b = b * t2 + 1.0 / 3628800.0
-        b = b * t2 - 1.0 / 40320.0
-        b = b * t2 + 1.0 / 720.0
-        b = b * t2 - 1.0 / 24.0
-        b = b * t2 + 0.5
-        return a, b
-    t = math.sqrt(t2)
-    return math.sin(t) / t, (1.0 - math.cos(t)) / t2
+def _series(t2):
+    """``(sin t / t, (1 - cos t) / t^2, (t - sin t) / t^3)`` as polynomials in ``t2 = t^2``
+    (Horner, ``sum_k (-t2)^k / (2k+1)!``, ``/(2k+2)!``, ``/(2k+3)!``, k = 0..6)."""
+    a = 1.0 / 6227020800.0
+    a = a * t2 - 1.0 / 39916800.0
+    a = a * t2 + 1.0 / 362880.0
+    a = a * t2 - 1.0 / 5040.0
+    a = a * t2 + 1.0 / 120.0
+    a = a * t2 - 1.0 / 6.0
+    a = a * t2 + 1.0
+    b = 1.0 / 87178291200.0
+    b = b * t2 - 1.0 / 479001600.0
+    b = b * t2 + 1.0 / 3628800.0
+    b = b * t2 - 1.0 / 40320.0
+    b = b * t2 + 1.0 / 720.0
+    b = b * t2 - 1.0 / 24.0
+    b = b * t2 + 0.5
+    c = 1.0 / 1307674368000.0
+    c = c * t2 - 1.0 / 6227020800.0
+    c = c * t2 + 1.0 / 39916800.0
+    c = c * t2 - 1.0 / 362880.0
+    c = c * t2 + 1.0 / 5040.0
+    c = c * t2 - 1.0 / 120.0
+    c = c * t2 + 1.0 / 6.0
+    return a, b, c
 
 
 @nb.njit(**_JIT, inline="always")
-def _exp_t(code, w0, w1, w2):
-    """exp as a 9-tuple (row-major), closed form (Rodrigues for SO(3); SE(2) as in ``SE2.exp``);
-    kept in registers."""
+def _rotation(W, e, a, b, w0, w1, w2):
+    """Rodrigues ``R = I + a [w] + b [w]^2`` into rows ``e .. e + 8`` (row-major) at index ``e``."""
+    W[e] = 1.0 - b * (w1 * w1 + w2 * w2)
+    W[e + _B] = -a * w2 + b * w0 * w1
+    W[e + 2 * _B] = a * w1 + b * w0 * w2
+    W[e + 3 * _B] = a * w2 + b * w0 * w1
+    W[e + 4 * _B] = 1.0 - b * (w0 * w0 + w2 * w2)
+    W[e + 5 * _B] = -a * w0 + b * w1 * w2
+    W[e + 6 * _B] = -a * w1 + b * w0 * w2
+    W[e + 7 * _B] = a * w0 + b * w1 * w2
+    W[e + 8 * _B] = 1.0 - b * (w0 * w0 + w1 * w1)
+
+
+@nb.njit(**_JIT, inline="always")
+def _rows9(W, e):
+    return (
+        W[e], W[e + _B], W[e + 2 * _B], W[e + 3 * _B], W[e + 4 * _B],
+        W[e + 5 * _B], W[e + 6 * _B], W[e + 7 * _B], W[e + 8 * _B],
+    )  # fmt: skip
+
+
+@nb.njit(**_JIT, inline="always")
+def atan2(y, x):
+    """``atan2(y, x)`` in ``[-pi, pi]``, within 2 ulp of libm's (``tests/test_kernel_atan2.py``) and
+    several times faster than its call (the task kernels' pose errors use it).
+
+    Reduction to ``t = min(|x|, |y|) / max(|x|, |y|)`` in ``[0, 1]``, then to ``|u| <= tan(pi/8)``
+    by ``atan t = pi/4 + atan((t - 1) / (t + 1))``; ``atan u = u + u z P(z) / Q(z)``, ``z = u^2``,
+    with Cephes' degree-4/5 rational approximation; the quadrant from the signs (of ``x``
+    including ``-0.0``, as libm: ``atan2(+-0, -0) = +-pi``). NaN in, NaN out.
+    """
+    ax, ay = abs(x), abs(y)
+    swap = ay > ax
+    num = ax if swap else ay
+    den = ay if swap else ax
+    t = num / den if den != 0.0 else 0.0  # den is 0 only when both are; NaN stays NaN
+    reduce = t > 0.41421356237309503  # tan(pi/8)
+    u = (t - 1.0) / (t + 1.0) if reduce else t
+    z = u * u
+    p = -8.750608600031904122785e-1 * z - 1.615753718733365076637e1
+    p = p * z - 7.500855792314704667340e1
+    p = p * z - 1.228866684490136173410e2
+    p = p * z - 6.485021904942025371773e1
+    q = z + 2.485846490142306297962e1
+    q = q * z + 1.650270098316988542046e2
+    q = q * z + 4.328810604912902668951e2
+    q = q * z + 4.853903996359136964868e2
+    q = q * z + 1.945506571482613964425e2
+    r = u + u * (z * p / q)
+    if reduce:
+        r = 0.7853981633974483 + (r + 3.061616997868383e-17)
+    if swap:
+        r = 1.5707963267948966 - r + 6.123233995736766e-17
+    if math.copysign(1.0, x) < 0.0:
+        r = 3.141592653589793 - r + 1.2246467991473532e-16
+    return -r if math.copysign(1.0, y) < 0.0 else r
+
+
+# ---------------------------------------------------------------------------- SO(3), SE(2)
+@nb.njit(**_JIT, inline="always")
+def _exp3(code, W, j, a, b, w0, w1, w2):
+    """exp of ``(w0, w1, w2)`` into the ``E`` rows of lane ``j`` from the coefficients ``a = sin t
+    / t``, ``b = (1 - cos t) / t^2`` (SO(3): Rodrigues; SE(2): as ``SE2.exp``, ``t = w0``)."""
+    e = _R3_E * _B + j
     if code == 0:
-        a, b = _sinc_coefficients(w0 * w0 + w1 * w1 + w2 * w2)
-        return (
-            1.0 - b * (w1 * w1 + w2 * w2),
-            -a * w2 + b * w0 * w1,
-            a * w1 + b * w0 * w2,
-            a * w2 + b * w0 * w1,
-            1.0 - b * (w0 * w0 + w2 * w2),
-            -a * w0 + b * w1 * w2,
-            -a * w1 + b * w0 * w2,
-            a * w0 + b * w1 * w2,
-            1.0 - b * (w0 * w0 + w1 * w1),
-        )
-    t2 = w0 * w0
-    if t2 < _SERIES_T2:
-        s, b = _sinc_coefficients(t2)
-        c = w0 * b
-        ct, st = 1.0 - t2 * b, w0 * s
+        _rotation(W, e, a, b, w0, w1, w2)
     else:
-        s = math.sin(w0) / w0
-        c = (1.0 - math.cos(w0)) / w0
-        ct, st = math.cos(w0), math.sin(w0)
-    return (ct, -st, s * w1 - c * w2, st, ct, c * w1 + s * w2, 0.0, 0.0, 1.0)
+        c = w0 * b
+        ct, st = 1.0 - w0 * w0 * b, w0 * a
+        W[e] = ct
+        W[e + _B] = -st
+        W[e + 2 * _B] = a * w1 - c * w2
+        W[e + 3 * _B] = st
+        W[e + 4 * _B] = ct
+        W[e + 5 * _B] = c * w1 + a * w2
+        W[e + 6 * _B] = 0.0
+        W[e + 7 * _B] = 0.0
+        W[e + 8 * _B] = 1.0
 
 
 @nb.njit(**_JIT, inline="always")
-def _bracket_t(code, a0, a1, a2, b0, b1, b2):
+def _exp3_series(code, W, j):
+    """The series exponential of lane ``j``'s ``TH`` into ``E``; its squared angle into ``T2``."""
+    w0, w1, w2 = W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j]
+    t2 = w0 * w0 + w1 * w1 + w2 * w2 if code == 0 else w0 * w0
+    W[_R3_T2 * _B + j] = t2
+    a, b, _ = _series(t2)
+    _exp3(code, W, j, a, b, w0, w1, w2)
+
+
+@nb.njit(**_JIT)
+def _exp3_fix(code, W, nb_):
+    """The closed-form exponential in the lanes whose angle is outside the series' range."""
+    for j in range(nb_):
+        t2 = W[_R3_T2 * _B + j]
+        if not t2 < _SERIES_T2:
+            th = _R3_TH * _B + j
+            w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
+            if code == 0:
+                t = math.sqrt(t2)
+                _exp3(code, W, j, math.sin(t) / t, (1.0 - math.cos(t)) / t2, w0, w1, w2)
+            else:
+                s, c = math.sin(w0), math.cos(w0)
+                e = _R3_E * _B + j
+                W[e] = c
+                W[e + _B] = -s
+                W[e + 2 * _B] = (s * w1 - (1.0 - c) * w2) / w0
+                W[e + 3 * _B] = s
+                W[e + 4 * _B] = c
+                W[e + 5 * _B] = ((1.0 - c) * w1 + s * w2) / w0
+
+
+@nb.njit(**_JIT, inline="always")
+def _bracket3(code, a0, a1, a2, b0, b1, b2):
     if code == 0:
         return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
     return 0.0, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
 @nb.njit(**_JIT, inline="always")
-def _Ad_T_t(code, E, l0, l1, l2):
-    """``Ad_E^T lam`` for E a 9-tuple."""
+def _Ad_T3(code, E, l0, l1, l2):
+    """``Ad_E^T lam`` for ``E`` a 9-tuple (row-major)."""
     if code == 0:
         return (
             E[0] * l0 + E[3] * l1 + E[6] * l2,
@@ -111,8 +237,8 @@ def _Ad_T_t(code, E, l0, l1, l2):
 
 
 @nb.njit(**_JIT, inline="always")
-def _Ad_inv_T_t(code, E, f0, f1, f2):
-    """``Ad_{E^-1}^T f`` for E a 9-tuple."""
+def _Ad_inv_T3(code, E, f0, f1, f2):
+    """``Ad_{E^-1}^T f`` for ``E`` a 9-tuple."""
     if code == 0:
         return (
             E[0] * f0 + E[1] * f1 + E[2] * f2,
@@ -126,236 +252,391 @@ def _Ad_inv_T_t(code, E, f0, f1, f2):
 
 
 @nb.njit(**_JIT, inline="always")
-def _stage(code, Iinv, t0, t1, t2, l0, l1, l2, f0, f1, f2):
-    """One RKMK stage: ``xi = I^-1 Ad*_{exp theta} lam``; returns
-    ``(dexp^{-1}_{-theta} xi, Ad*_{exp -theta} F u)``."""
-    E = _exp_t(code, t0, t1, t2)
-    m0, m1, m2 = _Ad_T_t(code, E, l0, l1, l2)
-    x0 = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
-    x1 = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
-    x2 = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
-    c0, c1, c2 = _bracket_t(code, t0, t1, t2, x0, x1, x2)  # [theta, xi]
-    d0, d1, d2 = _bracket_t(code, t0, t1, t2, c0, c1, c2)  # [theta, [theta, xi]]
-    k0 = x0 + 0.5 * c0 + d0 * _TWELFTH
-    k1 = x1 + 0.5 * c1 + d1 * _TWELFTH
-    k2 = x2 + 0.5 * c2 + d2 * _TWELFTH
-    j0, j1, j2 = _Ad_inv_T_t(code, E, f0, f1, f2)
-    return k0, k1, k2, j0, j1, j2
+def _matvec3(M, v0, v1, v2):
+    return (
+        M[0, 0] * v0 + M[0, 1] * v1 + M[0, 2] * v2,
+        M[1, 0] * v0 + M[1, 1] * v1 + M[1, 2] * v2,
+        M[2, 0] * v0 + M[2, 1] * v1 + M[2, 2] * v2,
+    )
 
 
 @nb.njit(**_JIT, inline="always")
-def step_body(code, I, Iinv, g, xi, Fu, h, substeps):
-    """Advance one ``(g, xi)`` in place by ``substeps`` momentum-preserving RKMK4 steps of size h.
+def _slopes3(code, Iinv, W, j):
+    """A stage's slopes in lane ``j``: with ``xi = I^-1 Ad*_{exp theta} lambda``,
+    ``(dexp^{-1}_{-theta} xi, Ad*_{exp -theta} F u)`` (``dexp^{-1}`` to third order, as RKMK4
+    needs)."""
+    E = _rows9(W, _R3_E * _B + j)
+    m0, m1, m2 = _Ad_T3(
+        code, E, W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j], W[(_R3_LA + 2) * _B + j]
+    )
+    x0, x1, x2 = _matvec3(Iinv, m0, m1, m2)
+    t0, t1, t2 = W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j]
+    c0, c1, c2 = _bracket3(code, t0, t1, t2, x0, x1, x2)  # [theta, xi]
+    d0, d1, d2 = _bracket3(code, t0, t1, t2, c0, c1, c2)  # [theta, [theta, xi]]
+    j0, j1, j2 = _Ad_inv_T3(
+        code, E, W[_R3_F * _B + j], W[(_R3_F + 1) * _B + j], W[(_R3_F + 2) * _B + j]
+    )
+    return (
+        x0 + 0.5 * c0 + d0 * (1.0 / 12.0),
+        x1 + 0.5 * c1 + d1 * (1.0 / 12.0),
+        x2 + 0.5 * c2 + d2 * (1.0 / 12.0),
+        j0, j1, j2,
+    )  # fmt: skip
 
-    ``code`` is ``system.group.kernel_code``. Inlined by the kernels that loop over a batch
-    (:func:`rkmk4_batch`, the environments' task kernel), so that no per-environment call remains
-    (a call would cost about 100 ns)."""
-    f0, f1, f2 = Fu[0], Fu[1], Fu[2]
+
+@nb.njit(**_JIT, inline="always")
+def _integrate_block(code, I, Iinv, W, nb_, h, substeps):
+    """The body of :func:`integrate_block` (``code`` a literal)."""
+    hh = 0.5 * h
+    w6 = h / 6.0
     for _ in range(substeps):
-        v0, v1, v2 = xi[0], xi[1], xi[2]
-        L0 = I[0, 0] * v0 + I[0, 1] * v1 + I[0, 2] * v2
-        L1 = I[1, 0] * v0 + I[1, 1] * v1 + I[1, 2] * v2
-        L2 = I[2, 0] * v0 + I[2, 1] * v1 + I[2, 2] * v2
-        # stage 1: theta = 0, so xi = xi0 and Ad* is the identity
-        a0, a1, a2, A0, A1, A2 = v0, v1, v2, f0, f1, f2
-        hh = 0.5 * h
-        b0, b1, b2, B0, B1, B2 = _stage(
-            code, Iinv, hh * a0, hh * a1, hh * a2,
-            L0 + hh * A0, L1 + hh * A1, L2 + hh * A2, f0, f1, f2,
-        )  # fmt: skip
-        c0, c1, c2, C0, C1, C2 = _stage(
-            code, Iinv, hh * b0, hh * b1, hh * b2,
-            L0 + hh * B0, L1 + hh * B1, L2 + hh * B2, f0, f1, f2,
-        )  # fmt: skip
-        d0, d1, d2, D0, D1, D2 = _stage(
-            code, Iinv, h * c0, h * c1, h * c2,
-            L0 + h * C0, L1 + h * C1, L2 + h * C2, f0, f1, f2,
-        )  # fmt: skip
-        w = h / 6.0
-        t0 = w * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
-        t1 = w * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
-        t2 = w * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
-        l0 = L0 + w * (A0 + 2.0 * B0 + 2.0 * C0 + D0)
-        l1 = L1 + w * (A1 + 2.0 * B1 + 2.0 * C1 + D1)
-        l2 = L2 + w * (A2 + 2.0 * B2 + 2.0 * C2 + D2)
-        E = _exp_t(code, t0, t1, t2)
-        m0, m1, m2 = _Ad_T_t(code, E, l0, l1, l2)
-        xi[0] = Iinv[0, 0] * m0 + Iinv[0, 1] * m1 + Iinv[0, 2] * m2
-        xi[1] = Iinv[1, 0] * m0 + Iinv[1, 1] * m1 + Iinv[1, 2] * m2
-        xi[2] = Iinv[2, 0] * m0 + Iinv[2, 1] * m1 + Iinv[2, 2] * m2
-        if code == 1:  # SE(2): rotation by angle addition, see SE2.mul_exp
-            angle = math.atan2(g[1, 0], g[0, 0]) + t0
-        else:
-            angle = 0.0
-        for r in range(3):
-            g0, g1, g2 = g[r, 0], g[r, 1], g[r, 2]
-            g[r, 0] = g0 * E[0] + g1 * E[3] + g2 * E[6]
-            g[r, 1] = g0 * E[1] + g1 * E[4] + g2 * E[7]
-            g[r, 2] = g0 * E[2] + g1 * E[5] + g2 * E[8]
-        if code == 1:
-            ca, sa = math.cos(angle), math.sin(angle)
-            g[0, 0] = ca
-            g[0, 1] = -sa
-            g[1, 0] = sa
-            g[1, 1] = ca
+        for j in range(nb_):
+            v0, v1, v2 = W[_R3_X * _B + j], W[(_R3_X + 1) * _B + j], W[(_R3_X + 2) * _B + j]
+            f0, f1, f2 = W[_R3_F * _B + j], W[(_R3_F + 1) * _B + j], W[(_R3_F + 2) * _B + j]
+            L0, L1, L2 = _matvec3(I, v0, v1, v2)
+            W[_R3_L * _B + j], W[(_R3_L + 1) * _B + j], W[(_R3_L + 2) * _B + j] = L0, L1, L2
+            # stage 1: theta = 0, so its slopes are (xi, F u)
+            W[_R3_KS * _B + j], W[(_R3_KS + 1) * _B + j], W[(_R3_KS + 2) * _B + j] = v0, v1, v2
+            W[_R3_JS * _B + j], W[(_R3_JS + 1) * _B + j], W[(_R3_JS + 2) * _B + j] = f0, f1, f2
+            W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j] = hh * v0, hh * v1
+            W[(_R3_TH + 2) * _B + j] = hh * v2
+            W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j] = L0 + hh * f0, L1 + hh * f1
+            W[(_R3_LA + 2) * _B + j] = L2 + hh * f2
+            _exp3_series(code, W, j)
+        _exp3_fix(code, W, nb_)
+        for s in range(3):  # stages 2, 3, 4; each prepares the next exponential
+            a = hh if s == 0 else h
+            weight = 2.0 if s < 2 else 1.0
+            for j in range(nb_):
+                k0, k1, k2, j0, j1, j2 = _slopes3(code, Iinv, W, j)
+                ks0 = W[_R3_KS * _B + j] + weight * k0
+                ks1 = W[(_R3_KS + 1) * _B + j] + weight * k1
+                ks2 = W[(_R3_KS + 2) * _B + j] + weight * k2
+                js0 = W[_R3_JS * _B + j] + weight * j0
+                js1 = W[(_R3_JS + 1) * _B + j] + weight * j1
+                js2 = W[(_R3_JS + 2) * _B + j] + weight * j2
+                W[_R3_KS * _B + j], W[(_R3_KS + 1) * _B + j], W[(_R3_KS + 2) * _B + j] = (
+                    ks0,
+                    ks1,
+                    ks2,
+                )
+                W[_R3_JS * _B + j], W[(_R3_JS + 1) * _B + j], W[(_R3_JS + 2) * _B + j] = (
+                    js0,
+                    js1,
+                    js2,
+                )
+                if s < 2:
+                    t0, t1, t2, l0, l1, l2 = a * k0, a * k1, a * k2, a * j0, a * j1, a * j2
+                else:  # the update: theta and lambda of the whole substep
+                    t0, t1, t2, l0, l1, l2 = (
+                        w6 * ks0,
+                        w6 * ks1,
+                        w6 * ks2,
+                        w6 * js0,
+                        w6 * js1,
+                        w6 * js2,
+                    )
+                W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j] = t0, t1, t2
+                W[_R3_LA * _B + j] = W[_R3_L * _B + j] + l0
+                W[(_R3_LA + 1) * _B + j] = W[(_R3_L + 1) * _B + j] + l1
+                W[(_R3_LA + 2) * _B + j] = W[(_R3_L + 2) * _B + j] + l2
+                _exp3_series(code, W, j)
+            _exp3_fix(code, W, nb_)
+        for j in range(nb_):
+            E = _rows9(W, _R3_E * _B + j)
+            m0, m1, m2 = _Ad_T3(
+                code, E, W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j], W[(_R3_LA + 2) * _B + j]
+            )
+            W[_R3_X * _B + j], W[(_R3_X + 1) * _B + j], W[(_R3_X + 2) * _B + j] = _matvec3(
+                Iinv, m0, m1, m2
+            )
+            for r in range(3):
+                q = (_R3_G + 3 * r) * _B + j
+                g0, g1, g2 = W[q], W[q + _B], W[q + 2 * _B]
+                W[q] = g0 * E[0] + g1 * E[3] + g2 * E[6]
+                W[q + _B] = g0 * E[1] + g1 * E[4] + g2 * E[7]
+                W[q + 2 * _B] = g0 * E[2] + g1 * E[5] + g2 * E[8]
+            if code == 1:  # SE(2): renormalise the rotation (c, s) to unit length
+                q = _R3_G * _B + j
+                c, s_ = W[q], W[q + 3 * _B]
+                f = 1.5 - 0.5 * (c * c + s_ * s_)
+                c, s_ = c * f, s_ * f
+                W[q], W[q + _B], W[q + 3 * _B], W[q + 4 * _B] = c, -s_, s_, c
+
+
+@nb.njit(**_JIT)
+def _integrate_so3(I, Iinv, W, nb_, h, substeps):
+    _integrate_block(0, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def _integrate_se2(I, Iinv, W, nb_, h, substeps):
+    _integrate_block(1, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def integrate_block(code, I, Iinv, W, nb_, h, substeps):
+    """Advance lanes ``0 .. nb_ - 1`` of the block ``W`` (rows :data:`ROWS_3`) in place by
+    ``substeps`` momentum-preserving RKMK4 steps of size ``h`` under the held force rows ``F``
+    (``code`` 0: SO(3), 1: SE(2)).
+
+    Per substep, with ``L = I xi`` and the stage slopes ``(k_s, j_s)`` of :func:`_slopes3` at
+    ``(theta_s, lambda_s)``: ``(theta_1, lambda_1) = (0, L)``, ``(theta_s, lambda_s) = a_s (k_{s-1},
+    j_{s-1}) + (0, L)`` with ``a_2 = a_3 = h/2``, ``a_4 = h``; then ``theta = h/6 (k_1 + 2 k_2 + 2 k_3
+    + k_4)``, ``lambda = L + h/6 (j_1 + 2 j_2 + 2 j_3 + j_4)``, ``xi = I^-1 Ad*_{exp theta} lambda``
+    and ``g = g exp theta`` (:func:`releq_gym.mechanics.integrator.rkmk4_step`). A compiled
+    function per group (its closed forms folded in), called once per block: inlined into a larger
+    kernel, LLVM vectorizes it less well (measured 2.5x slower).
+    """
+    if code == 0:
+        _integrate_so3(I, Iinv, W, nb_, h, substeps)
+    else:
+        _integrate_se2(I, Iinv, W, nb_, h, substeps)
 
 
 # ---------------------------------------------------------------------------- SE(3), code 2
 @nb.njit(**_JIT, inline="always")
-def _se3_exp(t, E):
-    """``exp(t)`` for ``t = (omega, v)`` into ``E`` (12: ``R`` row-major, then ``p = V(omega) v``)."""
-    w0, w1, w2 = t[0], t[1], t[2]
-    t2 = w0 * w0 + w1 * w1 + w2 * w2
-    a, b = _sinc_coefficients(t2)
-    if t2 < _SERIES_T2:
-        # (t - sin t) / t^3 = sum_k (-t2)^k / (2k+3)!,  k = 0..6
-        c = 1.0 / 1307674368000.0
-        c = c * t2 - 1.0 / 6227020800.0
-        c = c * t2 + 1.0 / 39916800.0
-        c = c * t2 - 1.0 / 362880.0
-        c = c * t2 + 1.0 / 5040.0
-        c = c * t2 - 1.0 / 120.0
-        c = c * t2 + 1.0 / 6.0
-    else:
-        c = (1.0 - a) / t2
-    E[0] = 1.0 - b * (w1 * w1 + w2 * w2)
-    E[1] = -a * w2 + b * w0 * w1
-    E[2] = a * w1 + b * w0 * w2
-    E[3] = a * w2 + b * w0 * w1
-    E[4] = 1.0 - b * (w0 * w0 + w2 * w2)
-    E[5] = -a * w0 + b * w1 * w2
-    E[6] = -a * w1 + b * w0 * w2
-    E[7] = a * w0 + b * w1 * w2
-    E[8] = 1.0 - b * (w0 * w0 + w1 * w1)
-    v0, v1, v2 = t[3], t[4], t[5]
+def _exp_se3(W, j, a, b, c):
+    """exp of lane ``j``'s ``TH = (omega, v)`` into ``E``: ``R`` (Rodrigues) and ``V(omega) v =
+    v + b (omega x v) + c omega x (omega x v)``, from ``a, b, c`` of :func:`_series`."""
+    th = _R6_TH * _B + j
+    w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
+    v0, v1, v2 = W[th + 3 * _B], W[th + 4 * _B], W[th + 5 * _B]
+    e = _R6_E * _B + j
+    _rotation(W, e, a, b, w0, w1, w2)
     c0, c1, c2 = w1 * v2 - w2 * v1, w2 * v0 - w0 * v2, w0 * v1 - w1 * v0  # w x v
     d0, d1, d2 = w1 * c2 - w2 * c1, w2 * c0 - w0 * c2, w0 * c1 - w1 * c0  # w x (w x v)
-    E[9] = v0 + b * c0 + c * d0
-    E[10] = v1 + b * c1 + c * d1
-    E[11] = v2 + b * c2 + c * d2
+    W[e + 9 * _B] = v0 + b * c0 + c * d0
+    W[e + 10 * _B] = v1 + b * c1 + c * d1
+    W[e + 11 * _B] = v2 + b * c2 + c * d2
 
 
 @nb.njit(**_JIT, inline="always")
-def _se3_Ad_T(E, lam, out):
-    """``Ad_E^T lam = (R^T (lam_w + lam_v x p), R^T lam_v)``."""
-    l0, l1, l2, m0, m1, m2 = lam[0], lam[1], lam[2], lam[3], lam[4], lam[5]
+def _exp_se3_series(W, j):
+    th = _R6_TH * _B + j
+    w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
+    t2 = w0 * w0 + w1 * w1 + w2 * w2
+    W[_R6_T2 * _B + j] = t2
+    a, b, c = _series(t2)
+    _exp_se3(W, j, a, b, c)
+
+
+@nb.njit(**_JIT)
+def _exp_se3_fix(W, nb_):
+    for j in range(nb_):
+        t2 = W[_R6_T2 * _B + j]
+        if not t2 < _SERIES_T2:
+            t = math.sqrt(t2)
+            a = math.sin(t) / t
+            _exp_se3(W, j, a, (1.0 - math.cos(t)) / t2, (1.0 - a) / t2)
+
+
+@nb.njit(**_JIT, inline="always")
+def _vec6(W, row, j):
+    q = row * _B + j
+    return W[q], W[q + _B], W[q + 2 * _B], W[q + 3 * _B], W[q + 4 * _B], W[q + 5 * _B]
+
+
+@nb.njit(**_JIT, inline="always")
+def _set6(W, row, j, x0, x1, x2, x3, x4, x5):
+    q = row * _B + j
+    W[q], W[q + _B], W[q + 2 * _B] = x0, x1, x2
+    W[q + 3 * _B], W[q + 4 * _B], W[q + 5 * _B] = x3, x4, x5
+
+
+@nb.njit(**_JIT, inline="always")
+def _matvec6(M, x0, x1, x2, x3, x4, x5):
+    return (
+        M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2 + M[0, 3] * x3 + M[0, 4] * x4 + M[0, 5] * x5,
+        M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2 + M[1, 3] * x3 + M[1, 4] * x4 + M[1, 5] * x5,
+        M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2 + M[2, 3] * x3 + M[2, 4] * x4 + M[2, 5] * x5,
+        M[3, 0] * x0 + M[3, 1] * x1 + M[3, 2] * x2 + M[3, 3] * x3 + M[3, 4] * x4 + M[3, 5] * x5,
+        M[4, 0] * x0 + M[4, 1] * x1 + M[4, 2] * x2 + M[4, 3] * x3 + M[4, 4] * x4 + M[4, 5] * x5,
+        M[5, 0] * x0 + M[5, 1] * x1 + M[5, 2] * x2 + M[5, 3] * x3 + M[5, 4] * x4 + M[5, 5] * x5,
+    )
+
+
+@nb.njit(**_JIT, inline="always")
+def _Ad_T_se3(E, l0, l1, l2, m0, m1, m2):
+    """``Ad_E^T lam = (R^T (lam_w + lam_v x p), R^T lam_v)`` for ``E`` a 12-tuple."""
     p0, p1, p2 = E[9], E[10], E[11]
     q0 = l0 + m1 * p2 - m2 * p1
     q1 = l1 + m2 * p0 - m0 * p2
     q2 = l2 + m0 * p1 - m1 * p0
-    out[0] = E[0] * q0 + E[3] * q1 + E[6] * q2
-    out[1] = E[1] * q0 + E[4] * q1 + E[7] * q2
-    out[2] = E[2] * q0 + E[5] * q1 + E[8] * q2
-    out[3] = E[0] * m0 + E[3] * m1 + E[6] * m2
-    out[4] = E[1] * m0 + E[4] * m1 + E[7] * m2
-    out[5] = E[2] * m0 + E[5] * m1 + E[8] * m2
+    return (
+        E[0] * q0 + E[3] * q1 + E[6] * q2,
+        E[1] * q0 + E[4] * q1 + E[7] * q2,
+        E[2] * q0 + E[5] * q1 + E[8] * q2,
+        E[0] * m0 + E[3] * m1 + E[6] * m2,
+        E[1] * m0 + E[4] * m1 + E[7] * m2,
+        E[2] * m0 + E[5] * m1 + E[8] * m2,
+    )
 
 
 @nb.njit(**_JIT, inline="always")
-def _se3_Ad_inv_T(E, f, out):
+def _Ad_inv_T_se3(E, f0, f1, f2, f3, f4, f5):
     """``Ad_{E^-1}^T f = (R f_w + p x (R f_v), R f_v)``."""
-    a0 = E[0] * f[0] + E[1] * f[1] + E[2] * f[2]
-    a1 = E[3] * f[0] + E[4] * f[1] + E[5] * f[2]
-    a2 = E[6] * f[0] + E[7] * f[1] + E[8] * f[2]
-    r0 = E[0] * f[3] + E[1] * f[4] + E[2] * f[5]
-    r1 = E[3] * f[3] + E[4] * f[4] + E[5] * f[5]
-    r2 = E[6] * f[3] + E[7] * f[4] + E[8] * f[5]
+    a0 = E[0] * f0 + E[1] * f1 + E[2] * f2
+    a1 = E[3] * f0 + E[4] * f1 + E[5] * f2
+    a2 = E[6] * f0 + E[7] * f1 + E[8] * f2
+    r0 = E[0] * f3 + E[1] * f4 + E[2] * f5
+    r1 = E[3] * f3 + E[4] * f4 + E[5] * f5
+    r2 = E[6] * f3 + E[7] * f4 + E[8] * f5
     p0, p1, p2 = E[9], E[10], E[11]
-    out[0] = a0 + p1 * r2 - p2 * r1
-    out[1] = a1 + p2 * r0 - p0 * r2
-    out[2] = a2 + p0 * r1 - p1 * r0
-    out[3], out[4], out[5] = r0, r1, r2
+    return a0 + p1 * r2 - p2 * r1, a1 + p2 * r0 - p0 * r2, a2 + p0 * r1 - p1 * r0, r0, r1, r2
 
 
 @nb.njit(**_JIT, inline="always")
-def _se3_bracket(a, b, out):
+def _bracket_se3(w0, w1, w2, v0, v1, v2, x0, x1, x2, y0, y1, y2):
     """``[a, b] = (w_a x w_b, v_a x w_b + w_a x v_b)``."""
-    w0, w1, w2, v0, v1, v2 = a[0], a[1], a[2], a[3], a[4], a[5]
-    x0, x1, x2, y0, y1, y2 = b[0], b[1], b[2], b[3], b[4], b[5]
-    out[0] = w1 * x2 - w2 * x1
-    out[1] = w2 * x0 - w0 * x2
-    out[2] = w0 * x1 - w1 * x0
-    out[3] = v1 * x2 - v2 * x1 + w1 * y2 - w2 * y1
-    out[4] = v2 * x0 - v0 * x2 + w2 * y0 - w0 * y2
-    out[5] = v0 * x1 - v1 * x0 + w0 * y1 - w1 * y0
+    return (
+        w1 * x2 - w2 * x1,
+        w2 * x0 - w0 * x2,
+        w0 * x1 - w1 * x0,
+        v1 * x2 - v2 * x1 + w1 * y2 - w2 * y1,
+        v2 * x0 - v0 * x2 + w2 * y0 - w0 * y2,
+        v0 * x1 - v1 * x0 + w0 * y1 - w1 * y0,
+    )
 
 
 @nb.njit(**_JIT, inline="always")
-def _matvec6(M, x, out):
-    for r in range(6):
-        out[r] = (
-            M[r, 0] * x[0] + M[r, 1] * x[1] + M[r, 2] * x[2]
-            + M[r, 3] * x[3] + M[r, 4] * x[4] + M[r, 5] * x[5]
-        )  # fmt: skip
+def _E12(W, j):
+    e = _R6_E * _B + j
+    return (
+        W[e], W[e + _B], W[e + 2 * _B], W[e + 3 * _B], W[e + 4 * _B], W[e + 5 * _B],
+        W[e + 6 * _B], W[e + 7 * _B], W[e + 8 * _B], W[e + 9 * _B], W[e + 10 * _B],
+        W[e + 11 * _B],
+    )  # fmt: skip
 
 
 @nb.njit(**_JIT, inline="always")
-def _se3_stage(Iinv, theta, lam, Fu, k_out, j_out, W):
-    """One RKMK stage on SE(3): ``k_out = dexp^{-1}_{-theta} xi``, ``j_out = Ad*_{exp -theta} F u``
-    with ``xi = I^-1 Ad*_{exp theta} lam``; ``W`` (5, 12) is scratch."""
-    E, m, x, c, d = W[0], W[1], W[2], W[3], W[4]
-    _se3_exp(theta, E)
-    _se3_Ad_T(E, lam, m)
-    _matvec6(Iinv, m, x)
-    _se3_bracket(theta, x, c)  # [theta, xi]
-    _se3_bracket(theta, c, d)  # [theta, [theta, xi]]
-    for r in range(6):
-        k_out[r] = x[r] + 0.5 * c[r] + d[r] * _TWELFTH
-    _se3_Ad_inv_T(E, Fu, j_out)
-
-
-@nb.njit(**_JIT, inline="always")
-def step_body_se3(I, Iinv, g, xi, Fu, h, substeps, W):
-    """:func:`step_body` for SE(3): advance ``g`` (4x4) and ``xi`` (6) in place by ``substeps``
-    RKMK4 steps of size ``h`` under ``Fu`` (6); ``W`` is a ``(16, 12)`` scratch array."""
-    L, lam, th = W[5], W[6], W[7]
-    K = W[8:12]  # k_theta of the four stages
-    J = W[12:16]  # k_lam
-    for _ in range(substeps):
-        _matvec6(I, xi, L)
-        for r in range(6):
-            K[0, r] = xi[r]
-            J[0, r] = Fu[r]
-        hh = 0.5 * h
-        for s in range(1, 4):
-            a = hh if s < 3 else h
-            for r in range(6):
-                th[r] = a * K[s - 1, r]
-                lam[r] = L[r] + a * J[s - 1, r]
-            _se3_stage(Iinv, th, lam, Fu, K[s], J[s], W)
-        w = h / 6.0
-        for r in range(6):
-            th[r] = w * (K[0, r] + 2.0 * K[1, r] + 2.0 * K[2, r] + K[3, r])
-            lam[r] = L[r] + w * (J[0, r] + 2.0 * J[1, r] + 2.0 * J[2, r] + J[3, r])
-        E, m = W[0], W[1]
-        _se3_exp(th, E)
-        _se3_Ad_T(E, lam, m)
-        _matvec6(Iinv, m, xi)
-        for r in range(3):
-            g0, g1, g2 = g[r, 0], g[r, 1], g[r, 2]
-            g[r, 3] += g0 * E[9] + g1 * E[10] + g2 * E[11]
-            g[r, 0] = g0 * E[0] + g1 * E[3] + g2 * E[6]
-            g[r, 1] = g0 * E[1] + g1 * E[4] + g2 * E[7]
-            g[r, 2] = g0 * E[2] + g1 * E[5] + g2 * E[8]
+def _slopes_se3(Iinv, W, j):
+    """:func:`_slopes3` on SE(3)."""
+    E = _E12(W, j)
+    l0, l1, l2, l3, l4, l5 = _vec6(W, _R6_LA, j)
+    m0, m1, m2, m3, m4, m5 = _Ad_T_se3(E, l0, l1, l2, l3, l4, l5)
+    x0, x1, x2, x3, x4, x5 = _matvec6(Iinv, m0, m1, m2, m3, m4, m5)
+    t0, t1, t2, t3, t4, t5 = _vec6(W, _R6_TH, j)
+    c0, c1, c2, c3, c4, c5 = _bracket_se3(t0, t1, t2, t3, t4, t5, x0, x1, x2, x3, x4, x5)
+    d0, d1, d2, d3, d4, d5 = _bracket_se3(t0, t1, t2, t3, t4, t5, c0, c1, c2, c3, c4, c5)
+    f0, f1, f2, f3, f4, f5 = _vec6(W, _R6_F, j)
+    j0, j1, j2, j3, j4, j5 = _Ad_inv_T_se3(E, f0, f1, f2, f3, f4, f5)
+    q = 1.0 / 12.0
+    return (
+        x0 + 0.5 * c0 + d0 * q, x1 + 0.5 * c1 + d1 * q, x2 + 0.5 * c2 + d2 * q,
+        x3 + 0.5 * c3 + d3 * q, x4 + 0.5 * c4 + d4 * q, x5 + 0.5 * c5 + d5 * q,
+        j0, j1, j2, j3, j4, j5,
+    )  # fmt: skip
 
 
 @nb.njit(**_JIT)
+def integrate_block_se3(I, Iinv, W, nb_, h, substeps):
+    """:func:`integrate_block` on SE(3) (rows :data:`ROWS_SE3`; ``g = (R, p)``, ``p += R V v``)."""
+    hh = 0.5 * h
+    w6 = h / 6.0
+    for _ in range(substeps):
+        for j in range(nb_):
+            v0, v1, v2, v3, v4, v5 = _vec6(W, _R6_X, j)
+            f0, f1, f2, f3, f4, f5 = _vec6(W, _R6_F, j)
+            L0, L1, L2, L3, L4, L5 = _matvec6(I, v0, v1, v2, v3, v4, v5)
+            _set6(W, _R6_L, j, L0, L1, L2, L3, L4, L5)
+            _set6(W, _R6_KS, j, v0, v1, v2, v3, v4, v5)
+            _set6(W, _R6_JS, j, f0, f1, f2, f3, f4, f5)
+            _set6(W, _R6_TH, j, hh * v0, hh * v1, hh * v2, hh * v3, hh * v4, hh * v5)
+            _set6(
+                W, _R6_LA, j,
+                L0 + hh * f0, L1 + hh * f1, L2 + hh * f2,
+                L3 + hh * f3, L4 + hh * f4, L5 + hh * f5,
+            )  # fmt: skip
+            _exp_se3_series(W, j)
+        _exp_se3_fix(W, nb_)
+        for s in range(3):
+            a = hh if s == 0 else h
+            weight = 2.0 if s < 2 else 1.0
+            for j in range(nb_):
+                k0, k1, k2, k3, k4, k5, j0, j1, j2, j3, j4, j5 = _slopes_se3(Iinv, W, j)
+                a0, a1, a2, a3, a4, a5 = _vec6(W, _R6_KS, j)
+                ks0, ks1, ks2 = a0 + weight * k0, a1 + weight * k1, a2 + weight * k2
+                ks3, ks4, ks5 = a3 + weight * k3, a4 + weight * k4, a5 + weight * k5
+                a0, a1, a2, a3, a4, a5 = _vec6(W, _R6_JS, j)
+                js0, js1, js2 = a0 + weight * j0, a1 + weight * j1, a2 + weight * j2
+                js3, js4, js5 = a3 + weight * j3, a4 + weight * j4, a5 + weight * j5
+                _set6(W, _R6_KS, j, ks0, ks1, ks2, ks3, ks4, ks5)
+                _set6(W, _R6_JS, j, js0, js1, js2, js3, js4, js5)
+                if s < 2:
+                    _set6(W, _R6_TH, j, a * k0, a * k1, a * k2, a * k3, a * k4, a * k5)
+                    l0, l1, l2, l3, l4, l5 = a * j0, a * j1, a * j2, a * j3, a * j4, a * j5
+                else:
+                    _set6(W, _R6_TH, j, w6 * ks0, w6 * ks1, w6 * ks2, w6 * ks3, w6 * ks4, w6 * ks5)
+                    l0, l1, l2 = w6 * js0, w6 * js1, w6 * js2
+                    l3, l4, l5 = w6 * js3, w6 * js4, w6 * js5
+                L0, L1, L2, L3, L4, L5 = _vec6(W, _R6_L, j)
+                _set6(W, _R6_LA, j, L0 + l0, L1 + l1, L2 + l2, L3 + l3, L4 + l4, L5 + l5)
+                _exp_se3_series(W, j)
+            _exp_se3_fix(W, nb_)
+        for j in range(nb_):
+            E = _E12(W, j)
+            l0, l1, l2, l3, l4, l5 = _vec6(W, _R6_LA, j)
+            m0, m1, m2, m3, m4, m5 = _Ad_T_se3(E, l0, l1, l2, l3, l4, l5)
+            x0, x1, x2, x3, x4, x5 = _matvec6(Iinv, m0, m1, m2, m3, m4, m5)
+            _set6(W, _R6_X, j, x0, x1, x2, x3, x4, x5)
+            for r in range(3):
+                q = (_R6_G + 3 * r) * _B + j
+                g0, g1, g2 = W[q], W[q + _B], W[q + 2 * _B]
+                p = (_R6_G + 9 + r) * _B + j
+                W[p] += g0 * E[9] + g1 * E[10] + g2 * E[11]
+                W[q] = g0 * E[0] + g1 * E[3] + g2 * E[6]
+                W[q + _B] = g0 * E[1] + g1 * E[4] + g2 * E[7]
+                W[q + 2 * _B] = g0 * E[2] + g1 * E[5] + g2 * E[8]
+
+
+# ---------------------------------------------------------------------------- batch-major API
+@nb.njit(**_JIT)
 def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
-    """In place: advance every ``(g[i], xi[i])`` by ``dt`` under the force ``Fu[i]`` (held)."""
+    """In place: advance every ``(g[i], xi[i])`` by ``dt`` under the force ``Fu[i]`` (held), in
+    ``substeps`` RKMK4 steps (``g: (N, k, k)``, ``xi, Fu: (N, n)``), block by block."""
     h = dt / substeps
-    # the step bodies are inlined (a call per environment would cost about 100 ns)
+    N = g.shape[0]
     if code == SE3_CODE:
-        W = np.empty((16, 12))
-        for i in range(g.shape[0]):
-            step_body_se3(I, Iinv, g[i], xi[i], Fu[i], h, substeps, W)
+        W = np.empty(_R6_WIDTH * _B)
+        for i0 in range(0, N, _B):
+            nb_ = min(_B, N - i0)
+            for j in range(nb_):
+                for r in range(3):
+                    for c in range(3):
+                        W[(_R6_G + 3 * r + c) * _B + j] = g[i0 + j, r, c]
+                    W[(_R6_G + 9 + r) * _B + j] = g[i0 + j, r, 3]
+                for r in range(6):
+                    W[(_R6_X + r) * _B + j] = xi[i0 + j, r]
+                    W[(_R6_F + r) * _B + j] = Fu[i0 + j, r]
+            integrate_block_se3(I, Iinv, W, nb_, h, substeps)
+            for j in range(nb_):
+                for r in range(3):
+                    for c in range(3):
+                        g[i0 + j, r, c] = W[(_R6_G + 3 * r + c) * _B + j]
+                    g[i0 + j, r, 3] = W[(_R6_G + 9 + r) * _B + j]
+                for r in range(6):
+                    xi[i0 + j, r] = W[(_R6_X + r) * _B + j]
         return
-    for i in range(g.shape[0]):
-        step_body(code, I, Iinv, g[i], xi[i], Fu[i], h, substeps)
+    W = np.empty(_R3_WIDTH * _B)
+    for i0 in range(0, N, _B):
+        nb_ = min(_B, N - i0)
+        for j in range(nb_):
+            for r in range(3):
+                for c in range(3):
+                    W[(_R3_G + 3 * r + c) * _B + j] = g[i0 + j, r, c]
+                W[(_R3_X + r) * _B + j] = xi[i0 + j, r]
+                W[(_R3_F + r) * _B + j] = Fu[i0 + j, r]
+        integrate_block(code, I, Iinv, W, nb_, h, substeps)
+        for j in range(nb_):
+            for r in range(3):
+                for c in range(3):
+                    g[i0 + j, r, c] = W[(_R3_G + 3 * r + c) * _B + j]
+                xi[i0 + j, r] = W[(_R3_X + r) * _B + j]
 
 
 def kernel_arrays(system: MechanicalSystem) -> tuple[int, np.ndarray, np.ndarray]:
-    """``(group.kernel_code, I, I^{-1})`` for :func:`rkmk4_batch` (``I^{-1}`` from the system's
-    cache)."""
+    """``(group.kernel_code, I, I^{-1})`` for the kernels (``I^{-1}`` from the system's cache)."""
     code = getattr(system.group, "kernel_code", None)
     if not isinstance(code, int) or SUPPORTED_GROUPS.get(code) is not system.group:
         raise ValueError(

@@ -126,7 +126,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
         "terminal_time": 200.0,
         "terminal_speed_weight": 2.0e4,
     },
-    "seed": {"amplitude": 0.3, "frequency": 1.0, "speed_error_threshold": 1e-3},
+    "seed": {"amplitude": 0.01, "frequency": 1.0, "speed_error_threshold": 1e-3},
     "solver": {
         "tol": 1e-6,
         "acceptable_tol": 1e-4,
@@ -297,14 +297,22 @@ def transverse_pose_cost_numeric(system: MechanicalSystem, h: np.ndarray) -> flo
 
 
 class _Model:
-    """Symbolic eq. (1) + (3) and the discrete multiple-shooting NLP for one system and config."""
+    """Symbolic eq. (1) + (3) and the discrete multiple-shooting NLP for one system and config.
+
+    ``f`` and ``env_step`` act on the full state ``(xi, vec(h))``; the NLP, ``interval`` and
+    ``rollout`` act on the reduced state ``(xi, vec(h[rows, :]))`` (column-major), where ``rows``
+    are the rows of ``h`` the pose cost depends on (found structurally from the CasADi graph of
+    :func:`~releq_gym.mechanics.pose.pose_cost`). The reduction is exact: ``h_dot = h hat(xi)``
+    evolves each row of ``h`` on its own, so the rows the cost never reads can be dropped (SE(2):
+    row 0, SO(3): row 2, SE(3): rows 0-2; the constant last row of SE(n) is one of them).
+    """
 
     def __init__(self, system, dt: float, max_force: float, weights: dict, config: dict) -> None:
         self.system = system
         self.n = system.n
         self.m = system.m
         self.k = k = system.group.matrix_dim
-        self.nx = self.n + k * k
+        self.nx_full = self.n + k * k
         self.dt = float(dt)
         self.spi = int(config["steps_per_interval"])
         self.N = int(config["horizon"])
@@ -322,52 +330,91 @@ class _Model:
         speed_row = np.linalg.inv(np.asarray(system.basis, dtype=float))[-1]
         xi_re = np.asarray(system.xi_re, dtype=float)
 
-        x = ca.SX.sym("x", self.nx)
+        # the rows of h the pose cost reads: the reduced state carries only these
+        h_sym = ca.SX.sym("h", k, k)
+        pose_sym = pose_cost(system.group, system.xi_re, h_sym)
+        self.rows = [
+            r for r in range(k) if any(ca.depends_on(pose_sym, h_sym[r, c]) for c in range(k))
+        ]
+        nr = len(self.rows)
+        self.nx = n + nr * k
+
+        def field(xi: Any, h: Any, a: Any) -> tuple[Any, Any]:
+            ad_xi: Any = sum(xi[i] * ca.DM(ad_basis[i]) for i in range(n))
+            hat_xi: Any = sum(xi[i] * ca.DM(hat_basis[i]) for i in range(n))
+            xi_dot = ca.mtimes(Iinv, ca.mtimes(ad_xi.T, ca.mtimes(I, xi))) + ca.mtimes(Bf, a)
+            return xi_dot, ca.mtimes(h, hat_xi)
+
         a = ca.SX.sym("a", m)
         target = ca.SX.sym("target")
-        xi = x[:n]
-        h = ca.reshape(x[n:], k, k)  # column-major storage of the k x k matrix
-        ad_xi: Any = sum(xi[i] * ca.DM(ad_basis[i]) for i in range(n))
-        hat_xi: Any = sum(xi[i] * ca.DM(hat_basis[i]) for i in range(n))
-        xi_dot = ca.mtimes(Iinv, ca.mtimes(ad_xi.T, ca.mtimes(I, xi))) + ca.mtimes(Bf, a)
-        h_dot = ca.mtimes(h, hat_xi)
+        # full state (xi, vec(h)): the continuous-time right-hand side of (3) and (1)
+        x = ca.SX.sym("x", self.nx_full)
+        xi_dot, h_dot = field(x[:n], ca.reshape(x[n:], k, k), a)
         f = ca.Function("f", [x, a], [ca.vertcat(xi_dot, ca.reshape(h_dot, k * k, 1))])
-        self.f = f  # continuous-time right-hand side of (3) and (1)
+        self.f = f
+        # reduced state (xi, vec(h[rows, :]))
+        xr = ca.SX.sym("xr", self.nx)
+        xi_dot_r, rows_dot = field(xr[:n], ca.reshape(xr[n:], nr, k), a)
+        f_red = ca.Function("f_red", [xr, a], [ca.vertcat(xi_dot_r, ca.reshape(rows_dot, -1, 1))])
 
-        speed = ca.dot(ca.DM(speed_row), xi)
-        transverse = xi - speed * ca.DM(xi_re)
-        hs = ca.reshape(x[n:], k, k)
-        pose = pose_cost(system.group, system.xi_re, hs)
         w = self.weights
-        state_cost = (
-            w["w_speed"] * (speed - target) ** 2
-            + w["w_transverse"] * ca.sumsqr(transverse)
-            + w["w_pose"] * pose
-        )
-        self.state_cost = ca.Function("l", [x, target], [state_cost])
+
+        def state_cost_of(xs: Any, h: Any, tgt: Any) -> tuple[Any, Any]:
+            xi = xs[:n]
+            speed = ca.dot(ca.DM(speed_row), xi)
+            transverse = xi - speed * ca.DM(xi_re)
+            pose = pose_cost(system.group, system.xi_re, h)
+            cost = (
+                w["w_speed"] * (speed - tgt) ** 2
+                + w["w_transverse"] * ca.sumsqr(transverse)
+                + w["w_pose"] * pose
+            )
+            return cost, speed
+
+        def full_h(xs: Any) -> Any:
+            # rows not carried are never read by the cost: identity rows stand in for them
+            block = ca.reshape(xs[n:], nr, k)
+            eye = ca.DM.eye(k)
+            parts = [
+                block[self.rows.index(r), :] if r in self.rows else eye[r, :] for r in range(k)
+            ]
+            return ca.vertcat(*parts)
+
+        def rk4(fun: Any, x0: Any) -> Any:
+            hsub = self.dt / self.substeps
+            xk = x0
+            for _ in range(self.substeps):
+                k1 = fun(xk, a)
+                k2 = fun(xk + 0.5 * hsub * k1, a)
+                k3 = fun(xk + 0.5 * hsub * k2, a)
+                k4 = fun(xk + hsub * k3, a)
+                xk = xk + (hsub / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+            return xk
+
+        cost_full, speed_full = state_cost_of(x, ca.reshape(x[n:], k, k), target)
+        self.state_cost = ca.Function("l", [x, target], [cost_full])
+        self.speed_fn = ca.Function("speed", [x], [speed_full])
+        cost_red, speed_red = state_cost_of(xr, full_h(xr), target)
+        state_cost_red = ca.Function("l_red", [xr, target], [cost_red])
         terminal = (
-            self.terminal_time * state_cost + self.terminal_speed_weight * (speed - target) ** 2
+            self.terminal_time * cost_red + self.terminal_speed_weight * (speed_red - target) ** 2
         )
-        self.terminal_cost = ca.Function("l_N", [x, target], [terminal])
-        self.speed_fn = ca.Function("speed", [x], [speed])
+        self.terminal_cost = ca.Function("l_N", [xr, target], [terminal])
 
         # one environment step: RK4 substeps, stage cost = per-step env cost at the step's end
-        hsub = self.dt / self.substeps
-        xk = x
-        for _ in range(self.substeps):
-            k1 = f(xk, a)
-            k2 = f(xk + 0.5 * hsub * k1, a)
-            k3 = f(xk + 0.5 * hsub * k2, a)
-            k4 = f(xk + hsub * k3, a)
-            xk = xk + (hsub / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        xk = rk4(f, x)
         step_cost = self.dt * (self.state_cost(xk, target) + w["w_force"] * ca.sumsqr(a))
         self.env_step = ca.Function("env_step", [x, a, target], [xk, step_cost])
-        # one grid interval = spi environment steps under the same action
-        xi_, cost_ = x, ca.SX(0)
+        xk_r = rk4(f_red, xr)
+        step_cost_r = self.dt * (state_cost_red(xk_r, target) + w["w_force"] * ca.sumsqr(a))
+        env_step_red = ca.Function("env_step_red", [xr, a, target], [xk_r, step_cost_r])
+        # one grid interval = spi environment steps under the same action (reduced state)
+        xi_, cost_ = xr, ca.SX(0)
         for _ in range(self.spi):
-            xi_, c = self.env_step(xi_, a, target)
+            xi_, c = env_step_red(xi_, a, target)
             cost_ = cost_ + c
-        self.interval = ca.Function("interval", [x, a, target], [xi_, cost_])
+        self.interval = ca.Function("interval", [xr, a, target], [xi_, cost_])
+        self._rollout = self.interval.mapaccum("rollout", self.N)  # states 1..N in one call
 
         # direct multiple shooting NLP, parameters p = (x0, target); one flat SX graph
         N = self.N
@@ -377,34 +424,55 @@ class _Model:
         x0, tgt = p[: self.nx], p[self.nx]
         J: Any = 0
         g = [X[:, 0] - x0]
-        for k in range(N):
-            x_next, c = self.interval(X[:, k], U[:, k], tgt)
+        for k_ in range(N):
+            x_next, c = self.interval(X[:, k_], U[:, k_], tgt)
             J = J + c
-            g.append(X[:, k + 1] - x_next)
+            g.append(X[:, k_ + 1] - x_next)
         J = J + self.terminal_cost(X[:, N], tgt)
         wvar = ca.vertcat(ca.reshape(X, -1, 1), ca.reshape(U, -1, 1))
         self.n_w = int(wvar.shape[0])
         self.n_g = self.nx * (N + 1)
         self.lbx = np.concatenate([np.full(self.nx * (N + 1), -np.inf), -np.ones(m * N)])
         self.ubx = np.concatenate([np.full(self.nx * (N + 1), np.inf), np.ones(m * N)])
-        s = config["solver"]
-        ipopt = {
-            "tol": float(s["tol"]),
-            "acceptable_tol": float(s["acceptable_tol"]),
-            "acceptable_iter": int(s["acceptable_iter"]),
-            "max_iter": int(s["max_iter"]),
-            "max_cpu_time": float(s["max_cpu_time"]),
-            "max_wall_time": float(s["max_wall_time"]),
-            "linear_solver": str(s["linear_solver"]),
-            "print_level": int(s["print_level"]),
+        self._nlp = {"x": wvar, "p": p, "f": J, "g": ca.vertcat(*g)}
+        sol = config["solver"]
+        self._ipopt = {
+            "tol": float(sol["tol"]),
+            "acceptable_tol": float(sol["acceptable_tol"]),
+            "acceptable_iter": int(sol["acceptable_iter"]),
+            "max_iter": int(sol["max_iter"]),
+            "max_cpu_time": float(sol["max_cpu_time"]),
+            "max_wall_time": float(sol["max_wall_time"]),
+            "linear_solver": str(sol["linear_solver"]),
+            "print_level": int(sol["print_level"]),
             "sb": "yes",
         }
-        if s.get("warm_start_init_point"):
+        self.warm_start_init_point = bool(sol["warm_start_init_point"])
+        ipopt = dict(self._ipopt)
+        if self.warm_start_init_point:
             ipopt.update({"warm_start_init_point": "yes", "mu_init": 1e-4})
         opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
-        self.solver = ca.nlpsol(
-            "releq_mpc", "ipopt", {"x": wvar, "p": p, "f": J, "g": ca.vertcat(*g)}, opts
-        )
+        self.solver = ca.nlpsol("releq_mpc", "ipopt", self._nlp, opts)
+        # the solver for a solve without multipliers to warm-start from: IPOPT's default barrier
+        # start (mu_init = 0.1), the same NLP and the same derivative functions (shared, not
+        # derived again); the same object as ``solver`` when warm_start_init_point is off
+        self.cold_solver = self.solver
+        if self.warm_start_init_point:
+            cold_opts: dict[str, Any] = {
+                "ipopt": dict(self._ipopt),
+                "print_time": False,
+                "error_on_fail": False,
+                "grad_f": self.solver.get_function("nlp_grad_f"),
+                "jac_g": self.solver.get_function("nlp_jac_g"),
+                "hess_lag": self.solver.get_function("nlp_hess_l"),
+            }
+            self.cold_solver = ca.nlpsol("releq_mpc_cold", "ipopt", self._nlp, cold_opts)
+
+    def reduce(self, x_full: np.ndarray) -> np.ndarray:
+        """Full state ``(xi, vec(h))`` -> reduced state ``(xi, vec(h[rows, :]))``."""
+        x_full = np.asarray(x_full, dtype=float)
+        h = x_full[self.n :].reshape(self.k, self.k, order="F")
+        return np.concatenate([x_full[: self.n], h[self.rows, :].reshape(-1, order="F")])
 
     def pack(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         """``(N+1, nx)``, ``(N, m)`` -> decision vector (column-major ``X`` then ``U``)."""
@@ -416,12 +484,9 @@ class _Model:
         return w[:k].reshape(self.N + 1, self.nx), w[k:].reshape(self.N, self.m)
 
     def rollout(self, x0: np.ndarray, U: np.ndarray, target: float) -> np.ndarray:
-        """States at the grid nodes under the plan ``U`` (used to build consistent guesses)."""
-        X = np.empty((self.N + 1, self.nx))
-        X[0] = x0
-        for k in range(self.N):
-            X[k + 1] = np.asarray(self.interval(X[k], U[k], target)[0]).ravel()
-        return X
+        """States at the grid nodes, ``(N+1, nx)``, under the plan ``U`` (for initial guesses)."""
+        X_next = self._rollout(x0, np.asarray(U, dtype=float).T, np.full((1, self.N), target))[0]
+        return np.vstack([np.asarray(x0, dtype=float)[None, :], np.asarray(X_next).T])
 
 
 # ---------------------------------------------------------------------------------- the agent
@@ -464,6 +529,7 @@ class MPCAgent:
         self._speed_row = np.linalg.inv(np.asarray(self.system.basis, dtype=float))[-1]
         self._total = self._zero_counters()
         self._episode = self._zero_counters()
+        self._solver_in_use: Any = self._model.solver
         self._reset_plan()
 
     # ------------------------------------------------------------------ configuration
@@ -634,10 +700,11 @@ class MPCAgent:
 
     def _replan(self, info: Mapping) -> None:
         model = self._model
-        x0, target = self.measured_state(info)
-        if not (np.all(np.isfinite(x0)) and math.isfinite(target)):
+        x_full, target = self.measured_state(info)
+        if not (np.all(np.isfinite(x_full)) and math.isfinite(target)):
             self._fail("non-finite measurement")
             return
+        x0 = model.reduce(x_full)
         w0, seeded = self._initial_guess(x0, target)
         if seeded:
             self._count("n_seeded")
@@ -649,13 +716,18 @@ class MPCAgent:
             "lbg": 0.0,
             "ubg": 0.0,
         }
-        if self.config["solver"].get("warm_start_init_point") and self._lam_g is not None:
+        # warm: the shifted multipliers of the last plan; cold (first solve of an episode or a
+        # seeded guess): IPOPT's default barrier start, from the same derivative functions
+        warm = model.warm_start_init_point and self._lam_g is not None and not seeded
+        if warm:
             args["lam_g0"], args["lam_x0"] = self._shifted_multipliers()
         start = time.perf_counter()
         try:
+            self._solver_in_use = model.solver if warm else model.cold_solver
             result = self._solve(args)
-            status = str(model.solver.stats().get("return_status", "unknown"))
-            iterations = int(model.solver.stats().get("iter_count", 0))
+            solver_stats = self._solver_in_use.stats()
+            status = str(solver_stats.get("return_status", "unknown"))
+            iterations = int(solver_stats.get("iter_count", 0))
         except Exception as error:  # noqa: BLE001 - a solver error must never end an episode
             result, status, iterations = None, f"exception: {type(error).__name__}: {error}", 0
         elapsed = time.perf_counter() - start
@@ -694,7 +766,7 @@ class MPCAgent:
 
     def _solve(self, args: dict) -> dict:
         """One IPOPT call (a separate method so tests can inject failures)."""
-        return self._model.solver(**args)
+        return self._solver_in_use(**args)
 
     def _fail(self, status: str) -> None:
         self._count("n_failures")

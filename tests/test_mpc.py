@@ -78,10 +78,6 @@ def test_model_is_the_environment_system(env_id):
 def test_reaches_target_within_bound(env_id):
     """Speed change 0.2 -> 0.3 within one primitive (4 pi), through the shared evaluation loop."""
     env = _env(env_id)
-    if env.unwrapped.system.n > 3:
-        # the SE(3) NLP (22 states, 100 shooting steps) takes 5-10 s per solve here, over the
-        # default max_cpu_time of 2 s: every solve fails and the zero fallback is applied
-        pytest.xfail("MPC on n = 6 exceeds the default per-solve CPU budget (known limitation)")
     agent = make_agent("mpc", env)
     actions = []
     act = agent.act
@@ -102,6 +98,77 @@ def test_reaches_target_within_bound(env_id):
     assert metrics["agent_n_solves"] == math.ceil(metrics["length"] / agent.replan_every)
     assert metrics["agent_n_failures"] == 0
     assert metrics["agent_solve_seconds_mean"] > 0
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_default_budget_no_fallback(env_id):
+    """At the default per-solve budget no re-plan falls back (SE(3) once failed every solve and
+    applied zero force): the cold first solve converges in a few tens of IPOPT iterations and the
+    warm-started re-plans in a few."""
+    env = _env(env_id, duration=16 * 2 * math.pi / 64)  # 16 steps: 4 re-plans
+    agent = MPCAgent(env)
+    obs, info = env.reset(seed=10000)
+    agent.reset(obs, info)
+    iterations = []
+    for _ in range(16):
+        before = agent.stats["iterations_total"]
+        action = agent.act(obs, info)
+        iterations.append(agent.stats["iterations_total"] - before)
+        obs, _, _, _, info = env.step(action)
+    stats = agent.episode_stats
+    assert stats["n_solves"] == 4 and stats["n_seeded"] == 1
+    assert stats["n_failures"] == 0 and stats["n_fallbacks"] == 0
+    assert stats["n_zero_fallbacks"] == 0 and stats["n_fallback_steps"] == 0
+    assert stats["last_status"] == "Solve_Succeeded"
+    solves = [i for i in iterations if i > 0]
+    assert solves[0] < 60, solves  # the seeded cold solve (186 on SE(3) with a fixed seed)
+    assert max(solves[1:]) <= 10, solves  # warm-started re-plans
+    assert np.any(agent.plan != 0)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_reduced_state_is_exact(env_id):
+    """The NLP's state keeps the rows of h the pose cost reads; its interval equals the full
+    model's environment steps on those rows, and the cost is the same."""
+    env = _env(env_id)
+    agent = MPCAgent(env, {"horizon": 2})
+    model = agent._model
+    k = env.unwrapped.system.group.matrix_dim
+    assert model.nx == model.n + len(model.rows) * k < model.nx_full
+    _, info = env.reset(seed=3, options={"initial_speed": 0.25, "target_speed": 0.3})
+    x_full, target = agent.measured_state(info)
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        a = rng.uniform(-1, 1, model.m)
+        x_red, cost_red = model.interval(model.reduce(x_full), a, target)
+        cost = 0.0
+        for _ in range(model.spi):
+            x_full, c = model.env_step(x_full, a, target)
+            x_full = np.asarray(x_full).ravel()
+            cost += float(c)
+        assert np.allclose(np.asarray(x_red).ravel(), model.reduce(x_full), atol=1e-12)
+        assert float(cost_red) == pytest.approx(cost, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_cold_solve_from_the_small_seed(env_id):
+    """From the small seeded excitation the first (cold) solve converges in a few tens of
+    iterations to a plan that moves the speed, up and down (on SE(3) a seed of amplitude 0.3 led
+    IPOPT to local minima 30-300 times costlier after 100-500 iterations)."""
+    env = _env(env_id)
+    agent = MPCAgent(env)
+    for initial, target in ((0.2, 0.3), (0.4, 0.3)):
+        options = {"initial_speed": initial, "target_speed": target}
+        obs, info = env.reset(seed=0, options=options)
+        agent.reset(obs, info)
+        agent.act(obs, info)
+        stats = agent.episode_stats
+        assert stats["n_seeded"] == 1 and stats["n_failures"] == 0, stats["last_status"]
+        assert stats["iterations_total"] < 60
+        predicted = agent.predicted_trajectory()
+        assert predicted is not None
+        assert abs(predicted["speed"][-1] - target) < 0.1 * abs(initial - target)
+        assert np.abs(agent.plan).max() > 0.1
 
 
 def test_cpu_time_limit_falls_back_to_zero_without_crashing():

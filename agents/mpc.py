@@ -15,7 +15,11 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
       the environments) or moves along the relative equilibrium, ``g_ref(0) exp(s(t) xi_re)``:
       propagating ``h(0) = g_ref^{-1} g(0)`` with eq. (1) gives the right class at every time.
       Entries of ``h`` are integrated with RK4, which leaves the group by ``O(dt^5)`` per step:
-      negligible over one horizon, and ``h`` is re-measured at every re-plan.
+      negligible over one horizon, and ``h`` is re-measured at every re-plan. The NLP carries
+      only the rows of ``h`` the pose cost reads (found from the cost's CasADi graph): each row
+      of ``h`` evolves on its own under ``h_dot = h hat(xi)``, so dropping the others is exact.
+      SE(2) keeps row 0 (``n + 3 = 6`` states instead of 12), SO(3) row 2 (6 instead of 12),
+      SE(3) rows 0-2 (18 instead of 22; the constant last row is dropped).
     * Transverse pose error: :func:`releq_gym.mechanics.pose.pose_cost`, the smooth surrogate with
       the same second-order term as the environment's ``|pose error|^2`` (the one pose error of
       :mod:`releq_gym.mechanics.pose`; the same function builds the NumPy and the CasADi cost):
@@ -26,7 +30,9 @@ Model (built from the environment's own :class:`~releq_gym.mechanics.MechanicalS
     * Discretisation: direct multiple shooting on a grid of ``steps_per_interval`` environment
       control steps (piecewise-constant action per interval, a coarser grid than the environment
       when ``steps_per_interval > 1``), each environment step integrated with ``rk4_substeps``
-      classical RK4 steps.
+      classical RK4 steps. Per solve the cost is the exact Hessian of the Lagrangian (an SX graph
+      of ~2.7M instructions on SE(3), ~60% of a warm re-plan's time): with a warm start a re-plan
+      takes 2-3 IPOPT iterations on every group.
 
 Cost (mapping to the environment's reward)
     The environment pays ``-dt (w_speed (speed - target)^2 + w_transverse |xi - speed xi_re|^2
@@ -50,13 +56,23 @@ Cost (mapping to the environment's reward)
 Receding horizon
     Re-plans every ``replan_every`` environment steps from the measured ``info["xi"]``,
     ``info["g"]``, ``info["g_ref"]``, ``info["target_speed"]`` (full-state feedback), warm-started
-    from the previous plan shifted in time. The NLP (one ``casadi.nlpsol``) is built once per agent
-    and parametrised by the measured state and the target speed.
+    from the previous plan shifted in time (primal and, with ``warm_start_init_point``, the
+    multipliers, started with a small barrier parameter ``mu_init = 1e-4``). The NLP is built once
+    per agent and parametrised by the measured state and the target speed. A solve with nothing
+    to warm-start from (the first of an episode, or a seeded guess) uses a second ``nlpsol`` with
+    IPOPT's default barrier start (``mu_init = 0.1``) over the same derivative functions (shared,
+    not derived again): from a cold start the small ``mu_init`` costs iterations (on SE(3) the
+    first solve took 44 iterations with it, 16 without).
 
     ``u = 0`` is a stationary point of the NLP on the relative equilibrium (the speed is not
     linearly controllable, Assumption 1), so an all-zero initial guess would stall IPOPT there. When
     the warm start is (nearly) zero and the speed is off target, the initial guess is seeded with
-    small out-of-phase sinusoids (a Lie-bracket excitation), rolled out through the model. If
+    small out-of-phase sinusoids (a Lie-bracket excitation, amplitude ``seed.amplitude = 0.01``
+    of the action bound), rolled out through the model. The seed only has to leave the
+    stationary point: IPOPT finds saturating plans from it when the error needs them. A large
+    seed is a guess far from the optimum: on SE(3) amplitude 0.3 led IPOPT to local minima 30 to
+    300 times costlier after 100-500 iterations (over the solve budget), amplitude 0.01 to the
+    best plan found in 16-30 (measured on speed changes of +-0.02 to +-0.2 on all three ids). If
     IPOPT still returns a zero plan from that seed (a local minimum of the finite-horizon cost),
     the agent re-seeds only once the speed error has doubled, so it does not pay for a seeded
     solve at every re-plan.
@@ -110,10 +126,13 @@ __all__ = ["DEFAULT_CONFIG", "MPCAgent", "load_config", "transverse_pose_cost_nu
 #:   a soft terminal constraint (module docstring, Cost).
 #: * ``seed``: the initial guess when the warm start is (nearly) zero and
 #:   ``|speed - target| > speed_error_threshold``: ``amplitude * sin(frequency t + i pi / 2)``
-#:   (``u = 0`` is a stationary point of the NLP on the relative equilibrium).
+#:   (``u = 0`` is a stationary point of the NLP on the relative equilibrium); small, so that it
+#:   leaves the stationary point without steering IPOPT to a distant local minimum (module
+#:   docstring, Receding horizon).
 #: * ``solver``: IPOPT options; ``max_cpu_time`` / ``max_wall_time`` are limits per re-plan in
 #:   seconds (hitting one is a failed solve); ``warm_start_init_point: True`` also warm-starts the
-#:   multipliers with ``mu_init = 1e-4`` (halves the iterations at steady state, 4 -> 2).
+#:   multipliers with ``mu_init = 1e-4`` (halves the iterations at steady state, 4 -> 2); solves
+#:   with nothing to warm-start from use IPOPT's default start either way.
 DEFAULT_CONFIG: dict[str, Any] = {
     "steps_per_interval": 4,
     "horizon": 25,

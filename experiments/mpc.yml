@@ -14,7 +14,7 @@
 #   scale: {w_speed: 1.0, w_transverse: 1.0, w_pose: 1.0, w_force: 1.0}
 #   terminal_time: 200.0
 #   terminal_speed_weight: 2.0e+4
-# seed: {amplitude: 0.3, frequency: 1.0, speed_error_threshold: 1.0e-3}
+# seed: {amplitude: 0.01, frequency: 1.0, speed_error_threshold: 1.0e-3}
 # solver:
 #   max_cpu_time: 2.0      # seconds per re-plan; hitting it is a failed solve (fallback)
 #   max_iter: 100

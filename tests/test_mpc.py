@@ -123,7 +123,7 @@ def test_default_budget_no_fallback(env_id):
     solves = [i for i in iterations if i > 0]
     assert solves[0] < 60, solves  # the seeded cold solve (186 on SE(3) with a fixed seed)
     assert max(solves[1:]) <= 10, solves  # warm-started re-plans
-    assert np.any(agent.plan != 0)
+    assert agent.plan is not None and np.any(agent.plan != 0)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -168,7 +168,7 @@ def test_cold_solve_from_the_small_seed(env_id):
         predicted = agent.predicted_trajectory()
         assert predicted is not None
         assert abs(predicted["speed"][-1] - target) < 0.1 * abs(initial - target)
-        assert np.abs(agent.plan).max() > 0.1
+        assert agent.plan is not None and np.abs(agent.plan).max() > 0.1
 
 
 def test_cpu_time_limit_falls_back_to_zero_without_crashing():

@@ -58,13 +58,20 @@ def lambda_of_Z(Z: Array) -> Array:
     Z = np.asarray(Z, dtype=float)
     if Z.ndim != 2 or Z.shape[0] != Z.shape[1]:
         raise ValueError(f"Z must be square, got shape {Z.shape}")
+    return _lambda_kernel(np.ascontiguousarray(Z))
+
+
+@nb.njit(cache=True, nogil=True)
+def _lambda_kernel(Z):  # pragma: no cover - compiled
+    """The loop of :func:`lambda_of_Z` (IEEE ``sqrt``, ``copysign`` and division, as in Python)."""
     m = Z.shape[0]
     out = np.zeros((m, m))
-    j, k = upper_pairs(m)
-    upper = Z[j, k]
-    root = np.sqrt(np.abs(upper))
-    out[j, k] = np.where(upper != 0.0, np.copysign(root, upper), 0.0)
-    out[k, j] = root / math.pi
+    for j in range(m):
+        for k in range(j + 1, m):
+            z = Z[j, k]
+            root = math.sqrt(abs(z))
+            out[j, k] = math.copysign(root, z) if z != 0.0 else 0.0
+            out[k, j] = root / math.pi
     return out
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from ..mechanics import MechanicalSystem
@@ -212,6 +213,20 @@ def _speed_tables(system: MechanicalSystem, sigma: float, span_tol: float) -> _S
     return tables
 
 
+@nb.njit(cache=True, nogil=True)
+def _half_products(a):  # pragma: no cover - compiled
+    """``0.5 * (a[:, None, :, None] * a[None, :, None, :])`` reshaped to ``(K*K, m*m)``: the same
+    two roundings per entry (the product, then the exact halving) in a compiled loop."""
+    K, m = a.shape
+    out = np.empty((K * K, m * m))
+    for f in range(K):
+        for g in range(K):
+            for j in range(m):
+                for k in range(m):
+                    out[f * K + g, j * m + k] = 0.5 * (a[f, j] * a[g, k])
+    return out
+
+
 def decompose_eta(system: MechanicalSystem, eta: Array) -> tuple[Array, Array, float]:
     """Proposition 7: ``(z, Z)`` with ``eta = sum_i z_i b_i - sum_{j<k} Z_jk <b_j:b_k>`` (pseudoinverse).
 
@@ -290,8 +305,8 @@ def speed_inversion(
 
     # (6): products w_j w_k as cosine series on frequencies 0..2K:
     # sin(f s) sin(g s) = (cos((f - g) s) - cos((f + g) s)) / 2
-    outer = 0.5 * (amplitudes[:, None, :, None] * amplitudes[None, :, None, :])  # (f, g, j, k)
-    cos_coef = tables.diff_matrix @ outer.reshape(K * K, m * m)  # (2K+1, m*m)
+    outer = _half_products(amplitudes)  # ((f, g), (j, k)): w_f,j w_g,k / 2
+    cos_coef = tables.diff_matrix @ outer  # (2K+1, m*m)
     # G[j, k] = int_0^{2pi} e^{sigma A (2pi - s)} w_j w_k ds  ->  contracted with <b_j:b_k>
     FS = tables.FA_S  # rows (v, j, k): F_A[v] @ S[j, k]
     weights = cos_coef.reshape(-1) * tables.pair_weights_flat

@@ -1,6 +1,7 @@
 """Cost of the scripted speed_control agent next to the environment's own step cost, in one run.
 
-Run ``python -m experiments.agent_cost`` (about a minute; ``--quick`` for seconds). Prints, per
+Run ``python -m experiments.agent_cost`` (about 10 s on one core; ``--quick`` for seconds,
+``--repeats N`` for more episode pairs). Prints, per
 environment id (default: every id of :func:`releq_gym.env_ids`; ``--envs`` to choose):
 
 * the time to build one primitive's controls (``speed_inversion`` + ``configuration_inversion``
@@ -140,9 +141,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--envs", nargs="+", default=None, help="environment ids (default: releq_gym.env_ids())"
     )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=None,
+        help="interleaved episode pairs per id (default 15; 3 with --quick)",
+    )
     args = parser.parse_args(argv)
     env_ids = list(releq_gym.env_ids()) if args.envs is None else args.envs
-    repeats = 3 if args.quick else 15
+    repeats = args.repeats if args.repeats is not None else 3 if args.quick else 15
+    if repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {repeats}")
     failed = False
     print(
         f"{'env':<22}{'build/primitive':>17}{'zero ep':>11}{'agent ep':>11}{'ratio':>8}"

@@ -60,14 +60,26 @@ def test_quick_run_end_to_end(tmp_path):
         assert row["steps_per_s"] > 0 and len(row["samples"]) == results["settings"]["repeats"]
 
     sizes = results["settings"]["batch_sizes"]
-    batched = {(row["env_id"], row["num_envs"]): row for row in results["batched"]}
-    assert set(batched) == {(env_id, n) for env_id in (*ids, "CartPole-v1") for n in sizes}
-    for (env_id, _), row in batched.items():
+    variant_sizes = results["settings"]["variant_sizes"]
+    batched = {(r["env_id"], r["num_envs"], r["variant"]): r for r in results["batched"]}
+    expected = {(env_id, n, "default") for env_id in (*ids, "CartPole-v1") for n in sizes}
+    expected |= {
+        (env_id, n, variant)
+        for env_id in ids
+        for n in variant_sizes
+        for variant in ("one_thread", "full_info")
+    }
+    assert set(batched) == expected
+    for (env_id, _, variant), row in batched.items():
         assert row["steps_per_s"] > 0
         if env_id == "CartPole-v1":
             assert row["vector_env"] == "CartPoleVectorEnv"
         else:
             assert row["vector_env"] != "SyncVectorEnv"  # the native batched environment
+            assert row["flops_per_step"] > 500 and row["gflops"] > 0
+            assert 0 < row["peak_fraction"] < 1
+            assert row["info"] == ("full" if variant == "full_info" else "lazy")
+            assert row["threads"] == 1 or variant != "one_thread"
 
     ppo = results["ppo"]
     assert {row["env_id"] for row in ppo} == {*ids, "Pendulum-v1"}
@@ -88,6 +100,25 @@ def test_quick_run_end_to_end(tmp_path):
     assert markdown.startswith("# Performance benchmark")
     assert markdown.count("| env |") == 4 and "| target |" in markdown
     assert "Machine:" in markdown
+
+
+def test_flop_counts_follow_the_groups():
+    """The counted flops per env-step: SE(3) does about 2-3x the arithmetic of SO(3), SO(3) more
+    than SE(2) (its bracket and exponential have more terms); counts are exact, repeatable."""
+    from experiments.perf.flops import flops_per_step, peak_gflops
+
+    counts = {env_id: flops_per_step(env_id)["flops"] for env_id in perf.OUR_IDS}
+    planar, satellite, vehicle = (
+        counts["ReleqPlanarBody-v0"],
+        counts["ReleqSatellite-v0"],
+        counts["ReleqUnderwaterVehicle-v0"],
+    )
+    assert 800 < planar < satellite < vehicle and 1.8 < vehicle / satellite < 3.0
+    assert flops_per_step("ReleqSatellite-v0")["flops"] == satellite
+    peak = peak_gflops("cpu MHz\t\t: 2000.000\nflags\t\t: fpu avx2 fma avx512f\n", cores=2)
+    assert peak["per_core_gflops"] == pytest.approx(2.0 * 8 * 2 * 2)
+    assert peak["gflops"] == pytest.approx(2 * 64.0)
+    assert peak_gflops("flags\t: sse2\n", cores=1)["gflops"] is None  # no clock: unknown
 
 
 def test_write_atomic_replaces(tmp_path):

@@ -14,7 +14,7 @@ from agents.io import atomic_write_text
 
 from .measure import bench_batched, bench_memory, bench_ppo, bench_single, memory_probe
 from .report import machine_info, print_tables, targets, to_markdown
-from .settings import SECTIONS, SINGLE_REFERENCES, Settings, default_ids
+from .settings import BATCH_VARIANTS, SECTIONS, SINGLE_REFERENCES, Settings, default_ids
 
 __all__ = ["DEFAULT_MARKDOWN", "main", "run"]
 
@@ -41,6 +41,7 @@ def run(
             "single_steps": settings.single_steps,
             "batch_sizes": list(settings.batch_sizes),
             "batch_seconds": settings.batch_seconds,
+            "variant_sizes": list(settings.variant_sizes),
             "ppo_timesteps": settings.ppo_timesteps,
             "ppo_repeats": settings.ppo_repeats,
             "ppo_envs": settings.ppo_envs,
@@ -60,6 +61,8 @@ def run(
         total += settings.repeats * (n_ids + len(SINGLE_REFERENCES))
     if "batched" in sections:
         total += settings.repeats * (n_ids + 1) * len(settings.batch_sizes)
+        variants = [n for n in settings.batch_sizes if n in settings.variant_sizes]
+        total += settings.repeats * n_ids * (len(BATCH_VARIANTS) - 1) * len(variants)
     if "ppo" in sections:
         total += settings.ppo_repeats * (1 + 2 * n_ids)
     if "memory" in sections:

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .settings import BATCH_REFERENCE, PPO_REFERENCE, SINGLE_REFERENCES, Settings
+from .settings import BATCH_REFERENCE, BATCH_VARIANTS, PPO_REFERENCE, SINGLE_REFERENCES, Settings
 
 __all__ = ["bench_batched", "bench_memory", "bench_ppo", "bench_single", "memory_probe"]
 
@@ -93,11 +93,15 @@ def bench_single(
 class _BatchBench:
     POOL = 8  # distinct random action batches, cycled
 
-    def __init__(self, env_id: str, num_envs: int, seconds: float) -> None:
+    def __init__(self, env_id: str, num_envs: int, seconds: float, variant: str) -> None:
         import gymnasium as gym
 
-        self.env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=None)
-        self.mode = type(self.env.unwrapped).__name__
+        kwargs = BATCH_VARIANTS[variant] if env_id != BATCH_REFERENCE else {}
+        self.env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=None, **kwargs)
+        native = self.env.unwrapped
+        self.mode = type(native).__name__
+        self.threads = getattr(native, "num_threads", 1)
+        self.info = getattr(native, "info_mode", "-")
         self.num_envs = num_envs
         self.env.action_space.seed(0)
         self.actions = [self.env.action_space.sample() for _ in range(self.POOL)]
@@ -120,13 +124,37 @@ class _BatchBench:
         return self.steps * self.num_envs / (time.perf_counter() - start)
 
 
+def _group(env_id: str) -> str:
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    system = getattr(env.unwrapped, "system", None)
+    env.close()
+    return "-" if system is None else system.group.name
+
+
 def bench_batched(
     ids: Sequence[str], settings: Settings, tick: Callable[[str], None]
 ) -> list[dict[str, Any]]:
+    """Env-steps/s of every id and variant against CartPoleVectorEnv, interleaved per batch size;
+    with each id's flop count per env-step, the achieved GFLOP/s and the fraction of the float64
+    peak of the cores used (:mod:`experiments.perf.flops`)."""
+    from releq_gym.envs.threads import PARALLEL_MIN_ROWS
+
+    from .flops import flops_per_step, peak_gflops
+
+    flops = {env_id: flops_per_step(env_id) for env_id in ids}
+    groups = {env_id: _group(env_id) for env_id in ids}
+    peak = peak_gflops(cores=1)
     rows = []
-    names = [*ids, BATCH_REFERENCE]
     for num_envs in settings.batch_sizes:
-        benches = {name: _BatchBench(name, num_envs, settings.batch_seconds) for name in names}
+        variants = list(BATCH_VARIANTS) if num_envs in settings.variant_sizes else ["default"]
+        names = [f"{env_id}|{variant}" for env_id in ids for variant in variants]
+        names.append(f"{BATCH_REFERENCE}|default")
+        benches = {}
+        for name in names:
+            env_id, variant = name.split("|")
+            benches[name] = _BatchBench(env_id, num_envs, settings.batch_seconds, variant)
 
         def measure(name: str, benches: dict[str, _BatchBench] = benches) -> float:
             return benches[name]()
@@ -135,17 +163,34 @@ def bench_batched(
             tick(f"(b) batched {name} N={size}")
 
         samples = _interleaved(names, settings.repeats, measure, ticked)
-        reference = _median(samples[BATCH_REFERENCE])
+        reference = _median(samples[f"{BATCH_REFERENCE}|default"])
         for name in names:
+            env_id, variant = name.split("|")
+            bench = benches[name]
             value = _median(samples[name])
+            count = flops.get(env_id, {}).get("flops")
+            gflops = None if count is None else value * count / 1e9
+            # the threads a step uses (releq_gym.envs.threads.run_step)
+            cores_used = bench.threads if num_envs >= bench.threads * PARALLEL_MIN_ROWS else 1
+            per_core = peak["per_core_gflops"]
             rows.append(
                 {
-                    "env_id": name,
-                    "vector_env": benches[name].mode,
+                    "env_id": env_id,
+                    "group": groups.get(env_id, "-"),
+                    "variant": variant,
+                    "vector_env": bench.mode,
                     "num_envs": num_envs,
+                    "threads": bench.threads,
+                    "cores_used": cores_used,
+                    "info": bench.info,
                     "steps_per_s": value,
                     "us_per_batch_step": 1e6 * num_envs / value,
                     "ratio_cartpole": value / reference,
+                    "flops_per_step": count,
+                    "gflops": gflops,
+                    "peak_fraction": None
+                    if gflops is None or per_core is None
+                    else gflops / (per_core * cores_used),
                     "samples": samples[name],
                 }
             )

@@ -7,7 +7,7 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from .settings import TARGETS
+from .settings import BATCHED_TARGETS, SE3_TARGET_FACTOR, TARGETS
 
 __all__ = ["machine_info", "print_tables", "tables", "targets", "to_markdown"]
 
@@ -42,12 +42,16 @@ def targets(results: dict[str, Any], ids: Sequence[str]) -> list[dict[str, Any]]
                 }
             )
     for row in results["batched"]:
-        if row["env_id"] in ids and row["num_envs"] == TARGETS["batched_n"]:
+        sizes = BATCHED_TARGETS.get(row.get("variant", "default"), {})
+        if row["env_id"] in ids and row["num_envs"] in sizes:
+            factor = SE3_TARGET_FACTOR if row.get("group") == "SE(3)" else 1.0
             targets.append(
                 {
-                    "name": f"(b) {row['env_id']} batched N={row['num_envs']} vs CartPoleVectorEnv",
+                    "name": f"(b) {row['env_id']} batched N={row['num_envs']} "
+                    f"{row.get('variant', 'default')} ({row.get('cores_used', 1)} thread"
+                    f"{'s' if row.get('cores_used', 1) > 1 else ''}) vs CartPoleVectorEnv",
                     "value": row["ratio_cartpole"],
-                    "target": TARGETS["batched"],
+                    "target": round(sizes[row["num_envs"]] * factor, 3),
                 }
             )
     for row in results["ppo"]:
@@ -93,16 +97,35 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
     )
     out.append(
         (
-            "(b) Batched environment (gym.make_vec, vector_entry_point), env steps/s",
-            ["env", "vector env", "N", "env steps/s", "us/batch step", "x CartPoleVectorEnv"],
+            "(b) Batched environment (gym.make_vec, vector_entry_point), env steps/s; flops per "
+            "env-step counted from the kernels' source, GFLOP/s and % of the float64 peak of "
+            "the threads used",
+            [
+                "env",
+                "variant",
+                "N",
+                "threads",
+                "info",
+                "env steps/s",
+                "us/batch step",
+                "x CartPoleVectorEnv",
+                "flops/step",
+                "GFLOP/s",
+                "% peak",
+            ],  # fmt: skip
             [
                 [
                     r["env_id"],
-                    r["vector_env"],
+                    r.get("variant", "default"),
                     str(r["num_envs"]),
+                    str(r.get("cores_used", 1)),
+                    str(r.get("info", "-")),
                     _fmt(r["steps_per_s"], 0),
                     _fmt(r["us_per_batch_step"], 1),
                     _fmt(r["ratio_cartpole"]),
+                    _fmt(r.get("flops_per_step"), 0),
+                    _fmt(r.get("gflops"), 1),
+                    _fmt(None if r.get("peak_fraction") is None else 100 * r["peak_fraction"], 1),
                 ]
                 for r in results["batched"]
             ],

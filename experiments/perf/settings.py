@@ -7,7 +7,10 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "BATCHED_TARGETS",
     "BATCH_REFERENCE",
+    "BATCH_VARIANTS",
+    "SE3_TARGET_FACTOR",
     "PPO_REFERENCE",
     "SECTIONS",
     "SINGLE_REFERENCES",
@@ -19,7 +22,23 @@ __all__ = [
 SINGLE_REFERENCES = ("Pendulum-v1", "CartPole-v1")
 BATCH_REFERENCE = "CartPole-v1"  # CartPoleVectorEnv through its vector_entry_point
 PPO_REFERENCE = "Pendulum-v1"
-TARGETS = {"single": 1.5, "batched": 0.35, "batched_n": 1024, "ppo": 0.95}
+TARGETS = {"single": 1.5, "ppo": 0.95}
+#: The batched variants measured: ``default`` (a plain ``envs.step(actions)``: info built only
+#: when read, the default threads), ``one_thread`` (``num_threads=1``), ``full_info``
+#: (``info="full"``: the batched info built every step).
+BATCH_VARIANTS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "one_thread": {"num_threads": 1},
+    "full_info": {"info": "full"},
+}
+#: Batched targets, x CartPoleVectorEnv at N, per variant (SE(2), SO(3) ids); SE(3) ids: times
+#: :data:`SE3_TARGET_FACTOR`.
+BATCHED_TARGETS: dict[str, dict[int, float]] = {
+    "default": {1024: 1.0, 8192: 0.65},
+    "one_thread": {1024: 0.8, 8192: 0.5},
+    "full_info": {1024: 0.75, 8192: 0.45},
+}
+SE3_TARGET_FACTOR = 0.5
 SECTIONS = ("single", "batched", "ppo", "memory")
 
 
@@ -38,6 +57,7 @@ class Settings:
     single_steps: int
     batch_sizes: tuple[int, ...]
     batch_seconds: float  # target duration of one batched repeat
+    variant_sizes: tuple[int, ...]  # batch sizes at which every BATCH_VARIANTS entry is measured
     ppo_timesteps: int
     ppo_repeats: int
     ppo_envs: int
@@ -53,6 +73,7 @@ class Settings:
             single_steps=20_000,
             batch_sizes=(1, 64, 1024, 8192),
             batch_seconds=0.3,
+            variant_sizes=(1024, 8192),
             ppo_timesteps=4096,
             ppo_repeats=3,
             ppo_envs=1,
@@ -69,6 +90,7 @@ class Settings:
             single_steps=300,
             batch_sizes=(1, 64),
             batch_seconds=0.01,
+            variant_sizes=(64,),
             ppo_timesteps=64,
             ppo_repeats=1,
             ppo_envs=1,

@@ -85,4 +85,7 @@ agents:
     - 0.2
 - name: ppo
   runs: experiments/results/standard/runs/ppo
+- name: ppo
+  label: ppo_robust
+  runs: experiments/results/robust_ppo/runs/ppo
 - name: zero

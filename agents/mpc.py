@@ -71,8 +71,8 @@ Receding horizon
     of the action bound), rolled out through the model. The seed only has to leave the
     stationary point: IPOPT finds saturating plans from it when the error needs them. A large
     seed is a guess far from the optimum: on SE(3) amplitude 0.3 led IPOPT to local minima 30 to
-    300 times costlier after 100-500 iterations (over the solve budget), amplitude 0.01 to the
-    best plan found in 16-30 (measured on speed changes of +-0.02 to +-0.2 on all three ids). If
+    300 times costlier after 120-230 iterations (over the solve budget), amplitude 0.01 to the
+    best plan found in 15-35 (measured on speed changes of +-0.02 to +-0.2 on all three ids). If
     IPOPT still returns a zero plan from that seed (a local minimum of the finite-horizon cost),
     the agent re-seeds only once the speed error has doubled, so it does not pay for a seeded
     solve at every re-plan.
@@ -801,7 +801,9 @@ class MPCAgent:
 
     # ------------------------------------------------------------------ diagnostics
     def predicted_trajectory(self) -> dict[str, np.ndarray] | None:
-        """The last successful plan: grid times, states ``X`` and actions ``U`` (or ``None``)."""
+        """The last successful plan (or ``None``): grid times ``t``, states ``X`` (the NLP's
+        reduced state ``(xi, vec(h[rows, :]))``, rows in ``agent._model.rows``), actions ``U`` and
+        the predicted ``speed``."""
         if self._w is None:
             return None
         X, U = self._model.unpack(self._w)

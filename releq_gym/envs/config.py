@@ -53,8 +53,13 @@ from ..validation import (
 )
 from .info import make_row_info
 from .layout import LAYOUT_3, TaskLayout, task_layout
-from .task_kernels import task_reset, task_step, task_step_serial
-from .task_kernels_se3 import task_reset_se3, task_step_se3, task_step_se3_serial
+from .task_kernels import task_reset, task_step, task_step_parallel, task_step_serial
+from .task_kernels_se3 import (
+    task_reset_se3,
+    task_step_se3,
+    task_step_se3_parallel,
+    task_step_se3_serial,
+)
 
 __all__ = [
     "ACCURATE_SUBSTEPS",
@@ -187,6 +192,7 @@ class TaskConfig:
     frame: np.ndarray | None = field(init=False, repr=False)
     task_step: Any = field(init=False, repr=False)
     task_step_serial: Any = field(init=False, repr=False)
+    task_step_parallel: Any = field(init=False, repr=False)
     task_reset: Any = field(init=False, repr=False)
     row_info: Any = field(init=False, repr=False)
     identity_state: np.ndarray = field(init=False, repr=False)
@@ -229,9 +235,11 @@ class TaskConfig:
         if self.code == SE3_CODE:
             self.task_step, self.task_reset = task_step_se3, task_reset_se3
             self.task_step_serial = task_step_se3_serial
+            self.task_step_parallel = task_step_se3_parallel
         else:
             self.task_step, self.task_reset = task_step, task_reset
             self.task_step_serial = task_step_serial
+            self.task_step_parallel = task_step_parallel
         self.row_info = make_row_info(lay)
         n, m = s.n, s.m
         P = np.zeros(lay.param_width)

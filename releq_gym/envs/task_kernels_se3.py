@@ -3,8 +3,11 @@
 The twins of :mod:`releq_gym.envs.task_kernels` (same signature, same task, same clipping, reward,
 termination and charge, documented in :mod:`releq_gym.envs.task`) on the layout
 ``task_layout(6, 5, 4)`` (:mod:`releq_gym.envs.layout`), with the integrator
-:func:`releq_gym.mechanics.kernels.integrate_block_se3` fused into the pass over each block. The single and the vector environment
-call the same kernel, so they agree bit for bit.
+:func:`releq_gym.mechanics.kernels.integrate_block_se3` fused into the pass over each block and the
+evaluation vectorized across its lanes (the rotation's logarithm from its skew part in the vector
+loop; the lanes turned by more than pi/2, where the symmetric part is needed, recomputed in a
+scalar pass). The single and the vector environment call the same kernel, so they agree bit for
+bit.
 
 Pose error (``xi_re`` along ``e4``, a steady translation along the first body axis; a general
 translational ``xi_re`` is brought there by a change of body frame, :mod:`releq_gym.envs.config`):
@@ -63,15 +66,26 @@ _P_XI_RE = LAYOUT.p_xi_re
 _P_FORCES = LAYOUT.p_forces
 
 _JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
+_FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
 # the block rows of the integrator's inputs (releq_gym.mechanics.kernels.ROWS_SE3)
-_WG, _WX, _WF, _WIDTH = ROWS_SE3["G"], ROWS_SE3["X"], ROWS_SE3["F"], ROWS_SE3["WIDTH"]
+_WG, _WX, _WF = ROWS_SE3["G"], ROWS_SE3["X"], ROWS_SE3["F"]
+# the task's rows over the integrator's dead scratch: inputs g_ref (12: R_ref row-major, p_ref),
+# target, step, clipped action (5); outputs clipped xi (6), clipped pose error (5), pose error
+# (5), speed, transverse, reward, the four costs, diverged, truncated, termination charge, and the
+# lanes whose logarithm needs the scalar pass
+_GR = ROWS_SE3["E"]
+_TG, _ST, _A = _GR + 12, _GR + 13, _GR + 14
+_Y, _P, _E = _GR + 19, _GR + 25, _GR + 30
+_SP, _TR, _RW, _C = _GR + 35, _GR + 36, _GR + 37, _GR + 38
+_DV, _TC, _PN, _FX = _GR + 42, _GR + 43, _GR + 44, _GR + 45
+_WIDTH = max(ROWS_SE3["WIDTH"], _GR + 46)
+_B = BLOCK
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _clip(x, limit):
-    if x != x:  # NaN: shown at the edge of its box (as in task_kernels)
-        return limit
-    return min(max(x, -limit), limit)
+    """``x`` clipped to ``[-limit, limit]``; NaN shows at the box's edge (as in task_kernels)."""
+    return limit if x != x else min(max(x, -limit), limit)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -105,94 +119,6 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     return theta * a0, theta * a1, theta * a2
 
 
-@nb.njit(**_JIT, inline="always")
-def _evaluate(P, state, i, obs, act, phase_c, phase_s):
-    """Observation, cost terms and flags of row ``i`` after the (clipped) action ``act``."""
-    # --- pose error: h = g_ref^-1 g = (R_ref^T R, R_ref^T (p - p_ref))
-    a00, a10, a20 = state[i, _G_REF], state[i, _G_REF + 4], state[i, _G_REF + 8]  # columns of R_ref
-    a01, a11, a21 = state[i, _G_REF + 1], state[i, _G_REF + 5], state[i, _G_REF + 9]
-    a02, a12, a22 = state[i, _G_REF + 2], state[i, _G_REF + 6], state[i, _G_REF + 10]
-    b00, b01, b02 = state[i, 0], state[i, 1], state[i, 2]
-    b10, b11, b12 = state[i, 4], state[i, 5], state[i, 6]
-    b20, b21, b22 = state[i, 8], state[i, 9], state[i, 10]
-    e0, e1, e2 = _so3_log(
-        a00 * b00 + a10 * b10 + a20 * b20,
-        a00 * b01 + a10 * b11 + a20 * b21,
-        a00 * b02 + a10 * b12 + a20 * b22,
-        a01 * b00 + a11 * b10 + a21 * b20,
-        a01 * b01 + a11 * b11 + a21 * b21,
-        a01 * b02 + a11 * b12 + a21 * b22,
-        a02 * b00 + a12 * b10 + a22 * b20,
-        a02 * b01 + a12 * b11 + a22 * b21,
-        a02 * b02 + a12 * b12 + a22 * b22,
-    )
-    dx = state[i, 3] - state[i, _G_REF + 3]
-    dy = state[i, 7] - state[i, _G_REF + 7]
-    dz = state[i, 11] - state[i, _G_REF + 11]
-    e3 = a01 * dx + a11 * dy + a21 * dz
-    e4 = a02 * dx + a12 * dy + a22 * dz
-    L = P[_P_XI_LIMIT]
-    speed = 0.0
-    for r in range(6):
-        speed += P[_P_SPEED_ROW + r] * state[i, _XI + r]
-    transverse = 0.0
-    speed_c = 0.0
-    for r in range(6):
-        d = state[i, _XI + r] - speed * P[_P_XI_RE + r]
-        transverse += d * d
-        y = _clip(state[i, _XI + r], L)
-        obs[i, r] = y
-        speed_c += P[_P_SPEED_ROW + r] * y
-    transverse = math.sqrt(transverse)
-    cost_transverse = 0.0
-    for r in range(6):
-        d = _clip(state[i, _XI + r], L) - speed_c * P[_P_XI_RE + r]  # float64, not the float32 obs
-        cost_transverse += d * d
-    target = state[i, _TARGET]
-    obs[i, 6] = target
-    obs[i, 7], obs[i, 8] = phase_c, phase_s
-    state[i, _POSE], state[i, _POSE + 1], state[i, _POSE + 2] = e0, e1, e2
-    state[i, _POSE + 3], state[i, _POSE + 4] = e3, e4
-    cost_pose = 0.0
-    for r in range(5):
-        p = _clip(state[i, _POSE + r], P[_P_POSE_LIMIT + r])
-        obs[i, 9 + r] = p
-        cost_pose += p * p
-    cost_speed = (speed_c - target) * (speed_c - target)
-    cost_force = 0.0
-    for j in range(5):
-        cost_force += act[j] * act[j]
-    w = _P_WEIGHTS
-    rate = (
-        P[w] * cost_speed
-        + P[w + 1] * cost_transverse
-        + P[w + 2] * cost_pose
-        + P[w + 3] * cost_force
-    )
-    state[i, _REWARD] = -P[_P_DT] * rate
-    state[i, _SPEED] = speed
-    state[i, _TRANSVERSE] = transverse
-    state[i, _COST] = cost_speed
-    state[i, _COST + 1] = cost_transverse
-    state[i, _COST + 2] = cost_pose
-    state[i, _COST + 3] = cost_force
-    diverged = False
-    for k in range(_G_REF):
-        if not math.isfinite(state[i, k]):
-            diverged = True
-    for r in range(6):
-        if abs(state[i, _XI + r]) > L:
-            diverged = True
-    state[i, _DIVERGED] = 1.0 if diverged else 0.0
-    state[i, _TERMINATED] = state[i, _DIVERGED]
-    state[i, _TRUNCATED] = 1.0 if state[i, _STEP] >= P[_P_MAX_STEPS] else 0.0
-    penalty = 0.0
-    if diverged:
-        penalty = max(P[_P_MAX_STEPS] - state[i, _STEP], 0.0) * P[_P_DT] * rate
-    state[i, _PENALTY] = penalty
-    state[i, _REWARD] -= penalty
-
-
 def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1):
     """:func:`releq_gym.envs.task_kernels.task_step` for SE(3) (``action`` of shape ``(N, 5)``;
     ``code`` is accepted for the common signature and must be SE(3)'s)."""
@@ -210,36 +136,56 @@ def _first_bad_action(action, active):
     return -1
 
 
-@nb.njit(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
+@nb.njit(**_FAST_JIT)
 def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active):
     """:func:`task_step_se3` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
-    W = np.empty(_WIDTH * BLOCK)
-    for i0 in range(0, state.shape[0], BLOCK):
+    W = np.empty(_WIDTH * _B)
+    for i0 in range(0, state.shape[0], _B):
         _step_block(I, Iinv, P, state, action, obs, active, i0, W)
     return -1
 
 
-@nb.njit(cache=True, fastmath=FAST, nogil=True, error_model="numpy", parallel=True)
+@nb.njit(**_FAST_JIT, parallel=True)
 def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, threads):
     """:func:`task_step_se3` over ``threads`` threads (contiguous chunks of blocks)."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
-    blocks = (state.shape[0] + BLOCK - 1) // BLOCK
+    blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
-        W = np.empty(_WIDTH * BLOCK)
+        W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(I, Iinv, P, state, action, obs, active, b * BLOCK, W)
+            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W)
     return -1
+
+
+@nb.njit(**_JIT, inline="always")
+def _load_state(state, i, W, j):
+    for r in range(3):
+        for c in range(3):
+            W[(_WG + 3 * r + c) * _B + j] = state[i, 4 * r + c]
+        W[(_WG + 9 + r) * _B + j] = state[i, 4 * r + 3]
+    for r in range(6):
+        W[(_WX + r) * _B + j] = state[i, _XI + r]
+
+
+@nb.njit(**_JIT, inline="always")
+def _load_task(state, i, W, j, step):
+    for r in range(3):
+        for c in range(3):
+            W[(_GR + 3 * r + c) * _B + j] = state[i, _G_REF + 4 * r + c]
+        W[(_GR + 9 + r) * _B + j] = state[i, _G_REF + 4 * r + 3]
+    W[_TG * _B + j] = state[i, _TARGET]
+    W[_ST * _B + j] = step
 
 
 @nb.njit(**_JIT, inline="always")
 def _step_block(I, Iinv, P, state, action, obs, active, i0, W):
     """One control step of the rows of block ``i0`` (see ``task_kernels._step_block``)."""
-    nb_ = min(BLOCK, state.shape[0] - i0)
+    nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[_P_SUBSTEPS])
     mf = P[_P_MAX_FORCE]
     for j in range(nb_):
@@ -248,57 +194,186 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W):
             f = 0.0
             for k in range(5):
                 f += P[_P_FORCES + 5 * r + k] * (mf * min(max(action[i, k], -1.0), 1.0))
-            W[(_WF + r) * BLOCK + j] = f
-            W[(_WX + r) * BLOCK + j] = state[i, _XI + r]
-        for r in range(3):
-            for c in range(3):
-                W[(_WG + 3 * r + c) * BLOCK + j] = state[i, 4 * r + c]
-            W[(_WG + 9 + r) * BLOCK + j] = state[i, 4 * r + 3]
+            W[(_WF + r) * _B + j] = f
+        _load_state(state, i, W, j)
     integrate_block_se3(I, Iinv, W, nb_, P[_P_DT] / substeps, substeps)
+    for j in range(nb_):
+        i = i0 + j
+        _load_task(state, i, W, j, state[i, _STEP] + 1.0)
+        for k in range(5):
+            W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
+    _evaluate_lanes(P, W, nb_)
+    _store(P, state, obs, active, i0, nb_, W, True)
+
+
+@nb.njit(**_JIT, inline="always")
+def _store(P, state, obs, active, i0, nb_, W, stepped):
+    """Write lanes back into the active rows (see ``task_kernels._store``)."""
+    mf = P[_P_MAX_FORCE]
+    last = -1.0
+    phase_c, phase_s = 1.0, 0.0
     for j in range(nb_):
         i = i0 + j
         if not active[i]:
             continue
-        for r in range(3):
-            for c in range(3):
-                state[i, 4 * r + c] = W[(_WG + 3 * r + c) * BLOCK + j]
-            state[i, 4 * r + 3] = W[(_WG + 9 + r) * BLOCK + j]
-        for r in range(6):
-            state[i, _XI + r] = W[(_WX + r) * BLOCK + j]
-        state[i, _STEP] += 1.0
-    _evaluate_block(P, state, action, obs, active, i0, nb_)
-
-
-@nb.njit(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
-def _evaluate_block(P, state, action, obs, active, i0, nb_):
-    """:func:`_evaluate` of the active rows of a block, the applied forces and the phase clock
-    (computed once per step count; a compiled function called once per block)."""
-    mf = P[_P_MAX_FORCE]
-    A = np.empty(5)
-    last = -1.0
-    phase_c, phase_s = 1.0, 0.0
-    for i in range(i0, i0 + nb_):
-        if not active[i]:
-            continue
+        if stepped:
+            for r in range(3):
+                for c in range(3):
+                    state[i, 4 * r + c] = W[(_WG + 3 * r + c) * _B + j]
+                state[i, 4 * r + 3] = W[(_WG + 9 + r) * _B + j]
+            for r in range(6):
+                state[i, _XI + r] = W[(_WX + r) * _B + j]
+        step = W[_ST * _B + j]
+        state[i, _STEP] = step
         for k in range(5):
-            A[k] = min(max(action[i, k], -1.0), 1.0)
-            state[i, _FORCE + k] = mf * A[k]
-        step = state[i, _STEP]
+            state[i, _FORCE + k] = mf * W[(_A + k) * _B + j]
+            state[i, _POSE + k] = W[(_E + k) * _B + j]
+        state[i, _SPEED] = W[_SP * _B + j]
+        state[i, _TRANSVERSE] = W[_TR * _B + j]
+        for k in range(4):
+            state[i, _COST + k] = W[(_C + k) * _B + j]
+        state[i, _REWARD] = W[_RW * _B + j] if stepped else 0.0
+        state[i, _DIVERGED] = W[_DV * _B + j]
+        state[i, _TERMINATED] = W[_DV * _B + j]
+        state[i, _TRUNCATED] = W[_TC * _B + j]
+        state[i, _PENALTY] = W[_PN * _B + j]
         if step != last:
             half_t = 0.5 * step * P[_P_DT]
             phase_c, phase_s = math.cos(half_t), math.sin(half_t)
             last = step
-        _evaluate(P, state, i, obs, A, phase_c, phase_s)
+        for r in range(6):
+            obs[i, r] = W[(_Y + r) * _B + j]
+        obs[i, 6] = W[_TG * _B + j]
+        obs[i, 7], obs[i, 8] = phase_c, phase_s
+        for r in range(5):
+            obs[i, 9 + r] = W[(_P + r) * _B + j]
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
+def _relative_rotation(W, j):
+    """``R_h = R_ref^T R`` of lane ``j`` (a 9-tuple, row-major)."""
+    a = (
+        W[_GR * _B + j], W[(_GR + 1) * _B + j], W[(_GR + 2) * _B + j],
+        W[(_GR + 3) * _B + j], W[(_GR + 4) * _B + j], W[(_GR + 5) * _B + j],
+        W[(_GR + 6) * _B + j], W[(_GR + 7) * _B + j], W[(_GR + 8) * _B + j],
+    )  # fmt: skip
+    b = (
+        W[_WG * _B + j], W[(_WG + 1) * _B + j], W[(_WG + 2) * _B + j],
+        W[(_WG + 3) * _B + j], W[(_WG + 4) * _B + j], W[(_WG + 5) * _B + j],
+        W[(_WG + 6) * _B + j], W[(_WG + 7) * _B + j], W[(_WG + 8) * _B + j],
+    )  # fmt: skip
+    return (
+        a[0] * b[0] + a[3] * b[3] + a[6] * b[6],
+        a[0] * b[1] + a[3] * b[4] + a[6] * b[7],
+        a[0] * b[2] + a[3] * b[5] + a[6] * b[8],
+        a[1] * b[0] + a[4] * b[3] + a[7] * b[6],
+        a[1] * b[1] + a[4] * b[4] + a[7] * b[7],
+        a[1] * b[2] + a[4] * b[5] + a[7] * b[8],
+        a[2] * b[0] + a[5] * b[3] + a[8] * b[6],
+        a[2] * b[1] + a[5] * b[4] + a[8] * b[7],
+        a[2] * b[2] + a[5] * b[5] + a[8] * b[8],
+    )
+
+
+@nb.njit(**_FAST_JIT)
+def _evaluate_lanes(P, W, nb_):
+    """Observation, cost terms and flags of every lane (the pose error's rotation vector from the
+    skew part, exact for angles up to pi/2; the other lanes' from :func:`_so3_log` in a scalar
+    pass), vectorized across the lanes."""
+    for j in range(nb_):
+        h = _relative_rotation(W, j)
+        v0, v1, v2 = 0.5 * (h[7] - h[5]), 0.5 * (h[2] - h[6]), 0.5 * (h[3] - h[1])  # sin(t) a
+        s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        c = 0.5 * (h[0] + h[4] + h[8] - 1.0)
+        f = atan2(s, c) / s if s > 0.0 else 1.0
+        W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = f * v0, f * v1, f * v2
+        W[_FX * _B + j] = 0.0 if c >= 0.0 else 1.0
+        dx = W[(_WG + 9) * _B + j] - W[(_GR + 9) * _B + j]
+        dy = W[(_WG + 10) * _B + j] - W[(_GR + 10) * _B + j]
+        dz = W[(_WG + 11) * _B + j] - W[(_GR + 11) * _B + j]
+        W[(_E + 3) * _B + j] = (
+            W[(_GR + 1) * _B + j] * dx + W[(_GR + 4) * _B + j] * dy + W[(_GR + 7) * _B + j] * dz
+        )
+        W[(_E + 4) * _B + j] = (
+            W[(_GR + 2) * _B + j] * dx + W[(_GR + 5) * _B + j] * dy + W[(_GR + 8) * _B + j] * dz
+        )
+    for j in range(nb_):
+        if W[_FX * _B + j] != 0.0:
+            h = _relative_rotation(W, j)
+            e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])
+            W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = e0, e1, e2
+    _costs(P, W, nb_)
+
+
+@nb.njit(**_FAST_JIT)
+def _costs(P, W, nb_):
+    """The rest of the evaluation, from the pose error rows (vectorized across the lanes)."""
+    L = P[_P_XI_LIMIT]
+    dt, max_steps = P[_P_DT], P[_P_MAX_STEPS]
+    w0, w1, w2, w3 = P[_P_WEIGHTS], P[_P_WEIGHTS + 1], P[_P_WEIGHTS + 2], P[_P_WEIGHTS + 3]
+    for j in range(nb_):
+        speed = 0.0
+        for r in range(6):
+            speed += P[_P_SPEED_ROW + r] * W[(_WX + r) * _B + j]
+        transverse = 0.0
+        speed_c = 0.0
+        out = False
+        for r in range(6):
+            x = W[(_WX + r) * _B + j]
+            d = x - speed * P[_P_XI_RE + r]
+            transverse += d * d
+            y = _clip(x, L)
+            W[(_Y + r) * _B + j] = y
+            speed_c += P[_P_SPEED_ROW + r] * y
+            out = out | (abs(x) > L)
+        cost_transverse = 0.0
+        for r in range(6):
+            d = W[(_Y + r) * _B + j] - speed_c * P[_P_XI_RE + r]
+            cost_transverse += d * d
+        cost_pose = 0.0
+        for r in range(5):
+            p = _clip(W[(_E + r) * _B + j], P[_P_POSE_LIMIT + r])
+            W[(_P + r) * _B + j] = p
+            cost_pose += p * p
+        target = W[_TG * _B + j]
+        cost_speed = (speed_c - target) * (speed_c - target)
+        cost_force = 0.0
+        for k in range(5):
+            a = W[(_A + k) * _B + j]
+            cost_force += a * a
+        rate = w0 * cost_speed + w1 * cost_transverse + w2 * cost_pose + w3 * cost_force
+        finite = True
+        for r in range(12):
+            finite = finite & math.isfinite(W[(_WG + r) * _B + j])
+        for r in range(6):
+            finite = finite & math.isfinite(W[(_WX + r) * _B + j])
+        diverged = (not finite) | out
+        step = W[_ST * _B + j]
+        penalty = max(max_steps - step, 0.0) * dt * rate if diverged else 0.0
+        W[_SP * _B + j] = speed
+        W[_TR * _B + j] = math.sqrt(transverse)
+        W[_RW * _B + j] = -dt * rate - penalty
+        W[_C * _B + j] = cost_speed
+        W[(_C + 1) * _B + j] = cost_transverse
+        W[(_C + 2) * _B + j] = cost_pose
+        W[(_C + 3) * _B + j] = cost_force
+        W[_DV * _B + j] = 1.0 if diverged else 0.0
+        W[_TC * _B + j] = 1.0 if step >= max_steps else 0.0
+        W[_PN * _B + j] = penalty
+
+
+@nb.njit(**_FAST_JIT)
 def task_reset_se3(code, P, state, obs, mask):
-    """Evaluate freshly written rows (``g, xi, g_ref, target``; step 0): observation and info."""
-    A = np.zeros(5)
-    for i in range(state.shape[0]):
-        if mask[i]:
-            state[i, _STEP] = 0.0
-            for j in range(5):
-                state[i, _FORCE + j] = 0.0
-            _evaluate(P, state, i, obs, A, 1.0, 0.0)
-            state[i, _REWARD] = 0.0
+    """Evaluate freshly written rows (``g, xi, g_ref, target``; step 0): observation and info
+    (reward 0, no force)."""
+    W = np.empty(_WIDTH * _B)
+    for i0 in range(0, state.shape[0], _B):
+        nb_ = min(_B, state.shape[0] - i0)
+        for j in range(nb_):
+            i = i0 + j
+            _load_state(state, i, W, j)
+            _load_task(state, i, W, j, 0.0)
+            for k in range(5):
+                W[(_A + k) * _B + j] = 0.0
+        _evaluate_lanes(P, W, nb_)
+        _store(P, state, obs, mask, i0, nb_, W, False)

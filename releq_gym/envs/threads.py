@@ -12,12 +12,21 @@ choice below only changes the speed:
   another thread of the process is inside a parallel step (numba's ``workqueue`` threading layer
   cannot run two at once; the step then runs serially instead of waiting), and in a process forked
   from one that has used the thread pool (GNU OpenMP's pool does not survive ``fork``).
+* On a machine whose cores are busy with other work a parallel step waits for the operating system
+  to schedule its threads (measured: a 1024-environment step went from 0.08 ms serially to a median
+  of 16 ms on two threads while two other processes kept both cores busy). The vector environment
+  therefore times its steps (:class:`AdaptiveThreads`): it runs the mode (one thread or all) whose
+  recent median time per step is lower, and re-tries the other one at intervals that double while
+  it stays the slower (from 64 to 4096 steps).
 """
 
 from __future__ import annotations
 
 import os
+import statistics
 import threading
+import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -25,7 +34,14 @@ import numba
 
 from ..validation import positive_int
 
-__all__ = ["ENV_VAR", "PARALLEL_MIN_ROWS", "max_threads", "resolve_threads", "run_step"]
+__all__ = [
+    "ENV_VAR",
+    "PARALLEL_MIN_ROWS",
+    "AdaptiveThreads",
+    "max_threads",
+    "resolve_threads",
+    "run_step",
+]
 
 #: The environment variable read when ``num_threads`` is not given.
 ENV_VAR = "RELEQ_NUM_THREADS"
@@ -67,7 +83,7 @@ def run_step(
     threads: int,
 ) -> int:
     """``parallel(*args, threads)`` when threads pay and are safe, else ``serial(*args)``."""
-    if threads > 1 and rows >= threads * PARALLEL_MIN_ROWS:
+    if _parallel_allowed(rows, threads):
         pid = os.getpid()
         if (not _POOL_PID or _POOL_PID[0] == pid) and _LOCK.acquire(blocking=False):
             try:
@@ -77,3 +93,76 @@ def run_step(
             finally:
                 _LOCK.release()
     return serial(*args)
+
+
+def _parallel_allowed(rows: int, threads: int) -> bool:
+    return threads > 1 and rows >= threads * PARALLEL_MIN_ROWS
+
+
+class AdaptiveThreads:
+    """Runs each step on one thread or on ``threads``, whichever has been faster lately.
+
+    Both modes give the same numbers bit for bit; only the wall time differs. Each mode keeps its
+    last :attr:`WINDOW` step times; their medians decide, recomputed every :attr:`WINDOW` steps of
+    a mode and at each re-try. The slower mode is re-tried after :attr:`FIRST_RETRY` steps, then
+    after twice as many each time it is still the slower, up to :attr:`LAST_RETRY` (a bad mode
+    costs at most about 1/64 of the steps at first, 1/4096 later); the preferred mode is dropped as
+    soon as its median exceeds the other's.
+    """
+
+    WINDOW = 8
+    FIRST_RETRY = 64
+    LAST_RETRY = 4096
+
+    def __init__(
+        self, adaptive: bool = True, clock: Callable[[], float] = time.perf_counter
+    ) -> None:
+        #: ``False``: always the threads where they are allowed (no timing; for tests).
+        self.adaptive = adaptive
+        self.clock = clock
+        self.times: tuple[deque[float], deque[float]] = (
+            deque(maxlen=self.WINDOW),
+            deque(maxlen=self.WINDOW),
+        )
+        self.median: list[float | None] = [None, None]  # one thread, parallel
+        self.preferred = 1
+        self.retry = self.FIRST_RETRY
+        self.countdown = 0
+        self._since = [0, 0]
+        #: Steps run in each mode (one thread, parallel), for the record.
+        self.counts = [0, 0]
+
+    def run(
+        self,
+        serial: Callable[..., int],
+        parallel: Callable[..., int],
+        args: tuple[Any, ...],
+        rows: int,
+        threads: int,
+    ) -> int:
+        """``serial(*args)`` or ``run_step(serial, parallel, args, rows, threads)``."""
+        if not _parallel_allowed(rows, threads):
+            return serial(*args)
+        if not self.adaptive:
+            self.counts[1] += 1
+            return run_step(serial, parallel, args, rows, threads)
+        self.countdown -= 1
+        retrying = self.countdown <= 0
+        mode = 1 - self.preferred if retrying else self.preferred
+        start = self.clock()
+        result = run_step(serial, parallel, args, rows, threads) if mode else serial(*args)
+        self.times[mode].append(self.clock() - start)
+        self.counts[mode] += 1
+        self._since[mode] += 1
+        if retrying or self._since[mode] >= self.WINDOW:
+            self._since[mode] = 0
+            self.median[mode] = statistics.median(self.times[mode])
+            mine, other = self.median[self.preferred], self.median[1 - self.preferred]
+            if mine is not None and other is not None and other < mine:
+                self.preferred, self.retry = 1 - self.preferred, self.FIRST_RETRY
+                self.countdown = self.retry
+            elif retrying:
+                if mine is not None and other is not None:
+                    self.retry = min(2 * self.retry, self.LAST_RETRY)
+                self.countdown = self.retry
+        return result

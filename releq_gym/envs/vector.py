@@ -45,7 +45,7 @@ from .attributes import TaskAttributes
 from .config import TaskConfig
 from .info import LazyInfo, batched_info, row_infos
 from .layout import INFO_KEYS
-from .threads import resolve_threads
+from .threads import AdaptiveThreads, resolve_threads
 
 #: The values of the ``info`` keyword.
 INFO_MODES = ("lazy", "full", "none")
@@ -88,6 +88,8 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self.info_mode = info
         #: Threads of a compiled step (see :mod:`releq_gym.envs.threads`).
         self.num_threads = resolve_threads(num_threads)
+        #: Picks one thread or ``num_threads`` per step from measured times (same numbers).
+        self.thread_policy = AdaptiveThreads()
         #: Counts steps and resets; a :class:`LazyInfo` of an earlier count can no longer be read.
         self.info_generation = 0
         self.render_mode = None
@@ -200,8 +202,12 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         resetting = bool(auto.any())
         active = ~auto if resetting else self._all
         self.info_generation += 1
-        bad = c.task_step(
-            c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active, self.num_threads
+        bad = self.thread_policy.run(
+            c.task_step_serial,
+            c.task_step_parallel,
+            (c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active),
+            self.num_envs,
+            self.num_threads,
         )
         if bad >= 0:
             raise ValueError(

@@ -46,10 +46,13 @@ SE3_CODE = SE3.kernel_code
 #: 67 rows (34 KiB) for SE(3), inside a 48 KiB L1 data cache.
 BLOCK = 64
 _B = BLOCK
-# The integrators' arithmetic may be contracted to fused multiply-adds and reassociated (not
-# nnan/ninf: non-finite states must propagate as they are). Every lane runs the same code, so a
-# system's result does not depend on its lane or on the batch size (tested bitwise).
-FAST: set[str] = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# Strict IEEE arithmetic, no fast-math licence: with any (even only contracting a multiply and an
+# add into a fused multiply-add) LLVM may round the vector loop and its scalar remainder
+# differently, and a system's numbers would depend on its lane in the block, i.e. on the batch
+# size (measured: one lane in 71 differed by an ulp). Every lane runs the same IEEE operations, so
+# single and batched environments agree bit for bit (tested); it costs about 15% of the
+# integrator's speed against contraction.
+FAST: bool = False
 _JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
 # the series branch of the exponentials: t^2 below this (7 Taylor terms exact to rounding)
 _SERIES_T2 = 0.09

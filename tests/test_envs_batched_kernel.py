@@ -1,0 +1,207 @@
+"""The batched kernel's blocks and threads: a sub-environment's numbers do not depend on its lane,
+its block, the batch size or the thread count; when threads are used; the ``info`` modes."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import releq_gym
+from releq_gym.envs import threads
+from releq_gym.envs.info import LazyInfo
+from releq_gym.mechanics.kernels import BLOCK
+
+IDS = list(releq_gym.env_ids())
+# short episodes and strong forces: truncations and terminations (autoresets) inside the run
+KW = {"duration": 25 * 2 * math.pi / 64, "xi_limit": 1.0, "max_force": 3.0, "perturbation": 0.05}
+N = 2 * threads.PARALLEL_MIN_ROWS + BLOCK + 3  # above the threshold of two threads; a partial block
+STEPS = 40
+LANES = [0, 1, BLOCK - 1, BLOCK, 2 * BLOCK + 5, N - 1]  # first, inner, last lanes of blocks
+
+
+def _vec(env_id: str, num_envs: int = N, **kw):
+    return gym.make_vec(
+        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **KW, **kw
+    )
+
+
+def _actions(env_id: str, n: int = N) -> np.ndarray:
+    m = gym.make(env_id).unwrapped.system.m
+    return np.random.default_rng(7).uniform(-1.3, 1.3, size=(STEPS, n, m)).astype(np.float32)
+
+
+def _run(env, actions):
+    obs, _ = env.reset(seed=50)
+    out = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, _ = env.step(a)
+        out += [obs, reward, terminated, truncated]
+        out.append(env.unwrapped.controller_state()["xi"])
+    return out
+
+
+def _spied(env, calls):
+    """``env`` with its steps forced through the threads, each parallel call recorded."""
+    native = env.unwrapped
+    native.thread_policy = threads.AdaptiveThreads(adaptive=False)
+    config = native._config
+    kernel = config.task_step_parallel
+
+    def spy(*args):
+        calls.append(args[-1])
+        return kernel(*args)
+
+    config.task_step_parallel = spy
+    return env
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_threads_and_batch_size_change_no_bit(env_id):
+    if threads.max_threads() < 2:
+        pytest.skip("one thread in numba's pool")
+    actions = _actions(env_id)
+    one = _run(_vec(env_id, num_threads=1), actions)
+    calls: list[int] = []
+    two = _run(_spied(_vec(env_id, num_threads=2), calls), actions)
+    assert len(calls) == STEPS and set(calls) == {2}  # every step went through the threads
+    for a, b in zip(one, two, strict=True):
+        np.testing.assert_array_equal(a, b)
+    # a smaller batch: the same sub-environments in other lanes of other blocks
+    small = _run(_vec(env_id, num_envs=BLOCK + 7, num_threads=1), actions[:, : BLOCK + 7])
+    for a, b in zip(one, small, strict=True):
+        np.testing.assert_array_equal(a[: BLOCK + 7], b)
+    # the adaptive policy (the default) switches modes freely: still the same numbers
+    adaptive = _vec(env_id, num_threads=2)
+    policy = adaptive.unwrapped.thread_policy
+    policy.FIRST_RETRY = policy.retry = 3
+    np.testing.assert_array_equal(_run(adaptive, actions)[-1], one[-1])
+    assert min(policy.counts) > 0
+
+
+def test_adaptive_policy_follows_the_faster_mode():
+    """With a clock the two modes advance by fixed amounts: the policy settles on the faster one,
+    re-tries the slower one ever less often, and follows a change of which is faster."""
+    now = [0.0]
+    cost = {"serial": 1.0, "parallel": 3.0}
+
+    def serial(*_):
+        now[0] += cost["serial"]
+        return -1
+
+    def parallel(*_):
+        now[0] += cost["parallel"]
+        return -1
+
+    rows = 2 * threads.PARALLEL_MIN_ROWS
+    policy = threads.AdaptiveThreads(clock=lambda: now[0])
+    for _ in range(2000):
+        assert policy.run(serial, parallel, (), rows, 2) == -1
+    assert policy.preferred == 0 and policy.counts[1] < 30  # 64, 128, ... between re-tries
+    cost.update(serial=5.0)  # the machine changed: now the threads pay
+    before = list(policy.counts)
+    for _ in range(3000):
+        policy.run(serial, parallel, (), rows, 2)
+    assert policy.preferred == 1
+    assert policy.counts[1] - before[1] > 2500
+    fresh = threads.AdaptiveThreads(clock=lambda: now[0])
+    assert fresh.run(serial, parallel, (), threads.PARALLEL_MIN_ROWS, 2) == -1  # too few rows
+    assert fresh.counts == [0, 0]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_lane_of_a_block_equals_the_single_environment(env_id):
+    actions = _actions(env_id)
+    vec = _vec(env_id, num_threads=threads.max_threads())
+    vobs, _ = vec.reset(seed=50)
+    singles = {i: gym.make(env_id, **KW) for i in LANES}
+    sobs = {i: env.reset(seed=50 + i)[0] for i, env in singles.items()}
+    done = dict.fromkeys(LANES, False)
+    for i in LANES:
+        np.testing.assert_array_equal(vobs[i], sobs[i])
+    for a in actions:
+        vobs, vrew, vterm, vtrunc, _ = vec.step(a)
+        for i, env in singles.items():
+            if done[i]:
+                o, _ = env.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, _ = env.step(a[i])
+            done[i] = te or tr
+            np.testing.assert_array_equal(vobs[i], o)
+            assert (vrew[i], vterm[i], vtrunc[i]) == (r, te, tr)
+
+
+def test_serial_when_another_thread_is_inside_or_after_fork(monkeypatch):
+    env_id = IDS[0]
+    calls: list[int] = []
+    vec = _spied(_vec(env_id, num_threads=2), calls)
+    vec.reset(seed=0)
+    actions = _actions(env_id)
+    if threads.max_threads() >= 2:
+        vec.step(actions[0])
+        assert calls == [2]
+    with threads._LOCK:  # another thread is in a parallel step: this one runs serially
+        vec.step(actions[1])
+    monkeypatch.setattr(threads, "_POOL_PID", [os.getpid() + 1])  # a forked child
+    vec.step(actions[2])
+    assert len(calls) == (1 if threads.max_threads() >= 2 else 0)
+
+
+def test_thread_count_validation(monkeypatch):
+    top = threads.max_threads()
+    monkeypatch.delenv(threads.ENV_VAR, raising=False)
+    assert threads.resolve_threads() == top
+    assert threads.resolve_threads(1) == 1
+    for bad in (0, -1, top + 1):
+        with pytest.raises(ValueError, match="num_threads"):
+            threads.resolve_threads(bad)
+    for bad in (2.5, "2", True):
+        with pytest.raises((TypeError, ValueError), match="num_threads"):
+            threads.resolve_threads(bad)
+    monkeypatch.setenv(threads.ENV_VAR, "1")
+    assert threads.resolve_threads() == 1
+    assert _vec(IDS[0], num_envs=2).unwrapped.num_threads == 1
+    for bad in ("abc", "0", str(top + 1)):
+        monkeypatch.setenv(threads.ENV_VAR, bad)
+        with pytest.raises(ValueError, match=threads.ENV_VAR):
+            threads.resolve_threads()
+    with pytest.raises(ValueError, match="num_threads"):
+        _vec(IDS[0], num_envs=2, num_threads=0)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_info_modes(env_id):
+    actions = _actions(env_id, 5)
+    lazy, full, none = (_vec(env_id, num_envs=5, info=mode) for mode in ("lazy", "full", "none"))
+    with pytest.raises(ValueError, match="info"):
+        _vec(env_id, num_envs=5, info="some")
+    _, li = lazy.reset(seed=3)
+    _, fi = full.reset(seed=3)
+    assert none.reset(seed=3)[1] == {}
+    assert isinstance(li, LazyInfo) and not li.built and isinstance(fi, dict)
+    assert set(li) == set(fi) and "speed" in li and "_speed" in li and not li.built
+    for key in fi:
+        np.testing.assert_array_equal(li[key], fi[key])
+    for step, a in enumerate(actions[:6]):
+        *_, li = lazy.step(a)
+        *_, fi = full.step(a)
+        assert none.step(a)[-1] == {}
+        li["episode"] = "set by a wrapper"  # before any read: kept, nothing built
+        assert not li.built and li["episode"] == "set by a wrapper"
+        if step % 2:
+            copied = dict(li)  # read now, kept past the next step
+            assert li.built and copied["episode"] == "set by a wrapper"
+            for key in fi:
+                np.testing.assert_array_equal(copied[key], fi[key])
+        else:
+            kept = li
+    lazy.step(actions[6])
+    with pytest.raises(RuntimeError, match="earlier step"):
+        kept["speed"]
+    assert "expired" in repr(kept)
+    for key in fi:  # a copy taken before the next step stays what it was
+        np.testing.assert_array_equal(copied[key], fi[key])

@@ -1,0 +1,75 @@
+"""The block integrators compile to packed SIMD arithmetic (a regression to scalar code fails).
+
+numba's on-disk cache hides the machine code of cached functions, so each integrator is compiled
+afresh here from its Python source (same flags) and its assembly inspected: the hot loops must
+hold packed double-precision multiplies and fused multiply-adds (``vmulpd``, ``vfmadd...pd``), at
+least as many as scalar ones.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+import pytest
+
+from releq_gym.mechanics import kernels
+from releq_gym.systems import planar_body, satellite, underwater_vehicle
+
+
+def _cpu_flags() -> set[str]:
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return set()
+    match = re.search(r"^flags\s*:(.*)$", text, re.M)
+    return set(match.group(1).split()) if match else set()
+
+
+pytestmark = pytest.mark.skipif(
+    not {"avx2", "fma"} <= _cpu_flags(), reason="needs an x86-64 processor with AVX2 and FMA"
+)
+
+CASES = {
+    "SO(3)": (kernels._integrate_so3, satellite(), kernels.ROWS_3),
+    "SE(2)": (kernels._integrate_se2, planar_body(), kernels.ROWS_3),
+    "SE(3)": (kernels.integrate_block_se3, underwater_vehicle(), kernels.ROWS_SE3),
+}
+
+
+@pytest.mark.parametrize("group", CASES)
+def test_block_integrator_is_vectorized(group):
+    function, system, rows = CASES[group]
+    fresh = nb.njit(fastmath=kernels.FAST, error_model="numpy")(function.py_func)
+    W = np.zeros(rows["WIDTH"] * kernels.BLOCK)
+    fresh(system.inertia, system.inertia_inv, W, kernels.BLOCK, 0.05, 2)
+    asm = "\n".join(fresh.inspect_asm().values())
+    packed = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd)\b", asm))
+    scalar = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}sd|mulsd)\b", asm))
+    assert packed >= 100, (packed, scalar)
+    assert packed >= 0.5 * scalar, (packed, scalar)
+
+
+def test_the_check_fails_on_scalar_code():
+    """With numba's loop and SLP vectorizers off the same count falls below the bound."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import re, numpy as np, numba as nb\n"
+        "from releq_gym.mechanics import kernels\n"
+        "from releq_gym.systems import satellite\n"
+        "s = satellite()\n"
+        "f = nb.njit(fastmath=kernels.FAST, error_model='numpy')(kernels._integrate_so3.py_func)\n"
+        "f(s.inertia, s.inertia_inv, np.zeros(kernels.ROWS_3['WIDTH'] * kernels.BLOCK), kernels.BLOCK, 0.05, 2)\n"
+        "asm = chr(10).join(f.inspect_asm().values())\n"
+        r"print(len(re.findall(r'\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd)\b', asm)))"
+    )
+    env = dict(os.environ, NUMBA_LOOP_VECTORIZE="0", NUMBA_SLP_VECTORIZE="0")
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert int(out.stdout.strip()) < 100

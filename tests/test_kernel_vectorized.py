@@ -52,6 +52,35 @@ def test_block_integrator_is_vectorized(group):
     assert packed >= 0.5 * scalar, (packed, scalar)
 
 
+def _task_cases():
+    import gymnasium as gym
+
+    from releq_gym.envs import task_kernels, task_kernels_se3
+
+    cases = {}
+    for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0"):
+        config = gym.make(env_id).unwrapped._config
+        W = np.zeros(task_kernels._WIDTH * kernels.BLOCK)
+        cases[env_id] = (task_kernels._evaluate_lanes, (config.code, config.params, W))
+    config = gym.make("ReleqUnderwaterVehicle-v0").unwrapped._config
+    W = np.zeros(task_kernels_se3._WIDTH * kernels.BLOCK)
+    cases["ReleqUnderwaterVehicle-v0"] = (task_kernels_se3._costs, (config.params, W))
+    return cases
+
+
+@pytest.mark.parametrize(
+    "env_id", ["ReleqPlanarBody-v0", "ReleqSatellite-v0", "ReleqUnderwaterVehicle-v0"]
+)
+def test_task_evaluation_is_vectorized(env_id):
+    """The lane-wise evaluation of the task (observation, costs, flags) is packed SIMD too."""
+    function, args = _task_cases()[env_id]
+    fresh = nb.njit(fastmath=kernels.FAST, error_model="numpy")(function.py_func)
+    fresh(*args, kernels.BLOCK)
+    asm = "\n".join(fresh.inspect_asm().values())
+    packed = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd|addpd|subpd)\b", asm))
+    assert packed >= 60, packed
+
+
 def test_the_check_fails_on_scalar_code():
     """With numba's loop and SLP vectorizers off the same count falls below the bound."""
     import os

@@ -305,51 +305,61 @@ def _evaluate_lanes(P, W, nb_):
     _costs(P, W, nb_)
 
 
+@nb.njit(**_JIT, inline="always")
+def _row6(W, row, j):
+    q = row * _B + j
+    return W[q], W[q + _B], W[q + 2 * _B], W[q + 3 * _B], W[q + 4 * _B], W[q + 5 * _B]
+
+
 @nb.njit(**_FAST_JIT)
 def _costs(P, W, nb_):
-    """The rest of the evaluation, from the pose error rows (vectorized across the lanes)."""
+    """The rest of the evaluation, from the pose error rows (vectorized across the lanes; the
+    parameters are read once, before the loop, so that the loop touches ``W`` alone)."""
     L = P[_P_XI_LIMIT]
     dt, max_steps = P[_P_DT], P[_P_MAX_STEPS]
     w0, w1, w2, w3 = P[_P_WEIGHTS], P[_P_WEIGHTS + 1], P[_P_WEIGHTS + 2], P[_P_WEIGHTS + 3]
+    s0, s1, s2 = P[_P_SPEED_ROW], P[_P_SPEED_ROW + 1], P[_P_SPEED_ROW + 2]
+    s3, s4, s5 = P[_P_SPEED_ROW + 3], P[_P_SPEED_ROW + 4], P[_P_SPEED_ROW + 5]
+    z0, z1, z2 = P[_P_XI_RE], P[_P_XI_RE + 1], P[_P_XI_RE + 2]
+    z3, z4, z5 = P[_P_XI_RE + 3], P[_P_XI_RE + 4], P[_P_XI_RE + 5]
+    m0, m1, m2 = P[_P_POSE_LIMIT], P[_P_POSE_LIMIT + 1], P[_P_POSE_LIMIT + 2]
+    m3, m4 = P[_P_POSE_LIMIT + 3], P[_P_POSE_LIMIT + 4]
     for j in range(nb_):
-        speed = 0.0
-        for r in range(6):
-            speed += P[_P_SPEED_ROW + r] * W[(_WX + r) * _B + j]
-        transverse = 0.0
-        speed_c = 0.0
-        out = False
-        for r in range(6):
-            x = W[(_WX + r) * _B + j]
-            d = x - speed * P[_P_XI_RE + r]
-            transverse += d * d
-            y = _clip(x, L)
-            W[(_Y + r) * _B + j] = y
-            speed_c += P[_P_SPEED_ROW + r] * y
-            out = out | (abs(x) > L)
-        cost_transverse = 0.0
-        for r in range(6):
-            d = W[(_Y + r) * _B + j] - speed_c * P[_P_XI_RE + r]
-            cost_transverse += d * d
-        cost_pose = 0.0
-        for r in range(5):
-            p = _clip(W[(_E + r) * _B + j], P[_P_POSE_LIMIT + r])
-            W[(_P + r) * _B + j] = p
-            cost_pose += p * p
+        x0, x1, x2, x3, x4, x5 = _row6(W, _WX, j)
+        speed = s0 * x0 + s1 * x1 + s2 * x2 + s3 * x3 + s4 * x4 + s5 * x5
+        d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
+        d3, d4, d5 = x3 - speed * z3, x4 - speed * z4, x5 - speed * z5
+        transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
+        y0, y1, y2 = _clip(x0, L), _clip(x1, L), _clip(x2, L)
+        y3, y4, y5 = _clip(x3, L), _clip(x4, L), _clip(x5, L)
+        speed_c = s0 * y0 + s1 * y1 + s2 * y2 + s3 * y3 + s4 * y4 + s5 * y5
+        d0, d1, d2 = y0 - speed_c * z0, y1 - speed_c * z1, y2 - speed_c * z2
+        d3, d4, d5 = y3 - speed_c * z3, y4 - speed_c * z4, y5 - speed_c * z5
+        cost_transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
+        e0, e1, e2, e3, e4, _ = _row6(W, _E, j)
+        p0, p1, p2 = _clip(e0, m0), _clip(e1, m1), _clip(e2, m2)
+        p3, p4 = _clip(e3, m3), _clip(e4, m4)
+        cost_pose = p0 * p0 + p1 * p1 + p2 * p2 + p3 * p3 + p4 * p4
         target = W[_TG * _B + j]
         cost_speed = (speed_c - target) * (speed_c - target)
-        cost_force = 0.0
-        for k in range(5):
-            a = W[(_A + k) * _B + j]
-            cost_force += a * a
+        a0, a1, a2, a3, a4, _ = _row6(W, _A, j)
+        cost_force = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + a4 * a4
         rate = w0 * cost_speed + w1 * cost_transverse + w2 * cost_pose + w3 * cost_force
-        finite = True
+        finite = (
+            math.isfinite(x0) & math.isfinite(x1) & math.isfinite(x2)
+            & math.isfinite(x3) & math.isfinite(x4) & math.isfinite(x5)
+        )  # fmt: skip
         for r in range(12):
             finite = finite & math.isfinite(W[(_WG + r) * _B + j])
-        for r in range(6):
-            finite = finite & math.isfinite(W[(_WX + r) * _B + j])
+        out = (abs(x0) > L) | (abs(x1) > L) | (abs(x2) > L)
+        out = out | (abs(x3) > L) | (abs(x4) > L) | (abs(x5) > L)
         diverged = (not finite) | out
         step = W[_ST * _B + j]
         penalty = max(max_steps - step, 0.0) * dt * rate if diverged else 0.0
+        W[_Y * _B + j], W[(_Y + 1) * _B + j], W[(_Y + 2) * _B + j] = y0, y1, y2
+        W[(_Y + 3) * _B + j], W[(_Y + 4) * _B + j], W[(_Y + 5) * _B + j] = y3, y4, y5
+        W[_P * _B + j], W[(_P + 1) * _B + j], W[(_P + 2) * _B + j] = p0, p1, p2
+        W[(_P + 3) * _B + j], W[(_P + 4) * _B + j] = p3, p4
         W[_SP * _B + j] = speed
         W[_TR * _B + j] = math.sqrt(transverse)
         W[_RW * _B + j] = -dt * rate - penalty

@@ -56,26 +56,31 @@ def test_fourth_order_convergence(name):
 
 
 @pytest.mark.parametrize("name", GENERAL_SYSTEMS)
-def test_kernel_matches_reference(name):
+@pytest.mark.parametrize(
+    ("fast", "steps", "dt", "substeps"), [(1.0, 20, 0.1, 3), (25.0, 1, 0.05, 1)]
+)
+def test_kernel_matches_reference(name, fast, steps, dt, substeps):
     """The compiled block integrator == the NumPy reference, over more than one block (70 systems,
-    blocks of 64) and with a tenth of the systems fast enough that their stage exponentials leave
-    the series' range (the closed-form fix-up)."""
+    blocks of 64); with ``fast = 25`` a tenth of the systems turn by more than 1 rad per substep,
+    outside the series' range (the closed-form fix-up), for one step (the vehicle's quadratic
+    terms would overflow over more)."""
     s = GENERAL_SYSTEMS[name]
     code, I, Iinv = kernel_arrays(s)
     rng = np.random.default_rng(1)
     N, n = 70, s.n
     xi = rng.normal(size=(N, n))
-    xi[::10] *= 12.0  # |theta| of a stage ~ 0.5 rad: outside the series' range
+    xi[::10] *= fast
     u = rng.normal(size=(N, s.m))
     g = np.stack([s.group.exp(v) for v in rng.normal(size=(N, n))])
     g_ref, xi_ref = g.copy(), xi.copy()
-    for _ in range(20):
-        rkmk4_batch(code, I, Iinv, g, xi, u @ s.forces.T, 0.1, 3)
+    for _ in range(steps):
+        rkmk4_batch(code, I, Iinv, g, xi, u @ s.forces.T, dt, substeps)
         for i in range(N):
-            g_ref[i], xi_ref[i] = rkmk4_step(s, g_ref[i], xi_ref[i], u[i], 0.1, 3)
-    scale = np.abs(xi_ref).max(axis=1, keepdims=True) + 1.0
-    assert np.abs(xi - xi_ref).max() < 1e-12 * scale.max()
-    assert np.abs(g - g_ref).max() < 1e-11 * scale.max()
+            g_ref[i], xi_ref[i] = rkmk4_step(s, g_ref[i], xi_ref[i], u[i], dt, substeps)
+    assert np.isfinite(xi_ref).all()
+    scale = np.abs(xi_ref).max() + 1.0
+    assert np.abs(xi - xi_ref).max() < 1e-12 * scale
+    assert np.abs(g - g_ref).max() < 1e-11 * scale
 
 
 @pytest.mark.parametrize("name", ["satellite", "planar"])

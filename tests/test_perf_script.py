@@ -45,6 +45,7 @@ def test_quick_run_end_to_end(tmp_path):
         "batched",
         "ppo",
         "memory",
+        "breakdown",
         "targets",
         "duration_s",
     } <= set(results)
@@ -98,7 +99,15 @@ def test_quick_run_end_to_end(tmp_path):
 
     markdown = markdown_path.read_text()
     assert markdown.startswith("# Performance benchmark")
-    assert markdown.count("| env |") == 4 and "| target |" in markdown
+    assert markdown.count("| env |") == 5 and "| target |" in markdown
+    parts = {row["env_id"]: row for row in results["breakdown"]}
+    assert set(parts) == set(ids)
+    for row in parts.values():  # the parts add up, each is a positive time
+        assert row["step_ns"] > 0 and row["kernel_ns"] > 0 and row["integrator_ns"] > 0
+        assert row["evaluation_ns"] > 0
+        assert row["rows_ns"] + row["integrator_ns"] + row["evaluation_ns"] == pytest.approx(
+            row["kernel_ns"]
+        )
     assert "Machine:" in markdown
 
 

@@ -54,6 +54,7 @@ def run(
         "batched": [],
         "ppo": [],
         "memory": [],
+        "breakdown": [],
     }
     n_ids = len(ids)
     total = 0
@@ -67,6 +68,8 @@ def run(
         total += settings.ppo_repeats * (1 + 2 * n_ids)
     if "memory" in sections:
         total += n_ids + 1
+    if "breakdown" in sections:
+        total += 1
     from agents.progress import progress_bar
 
     with progress_bar(progress, transient=True) as bar:
@@ -79,6 +82,13 @@ def run(
             results["single"] = bench_single(ids, settings, tick)
         if "batched" in sections:
             results["batched"] = bench_batched(ids, settings, tick)
+        if "breakdown" in sections:
+            from .breakdown import breakdown
+
+            results["breakdown"] = breakdown(
+                ids, settings.breakdown_n, repeats=max(settings.repeats, 3), calls=30
+            )
+            tick("breakdown")
         if "ppo" in sections:
             results["ppo"] = bench_ppo(ids, settings, tick)
         if "memory" in sections:

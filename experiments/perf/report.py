@@ -133,6 +133,31 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
     )
     out.append(
         (
+            "(b') Where a batched step's time goes (one thread, ns per env-step; "
+            "experiments.perf.breakdown)",
+            ["env", "N", "step", "kernel", "integrator", "evaluation", "rows", "Python"],
+            [
+                [
+                    r["env_id"],
+                    str(r["num_envs"]),
+                    *(
+                        _fmt(r[key], 1)
+                        for key in (
+                            "step_ns",
+                            "kernel_ns",
+                            "integrator_ns",
+                            "evaluation_ns",
+                            "rows_ns",
+                            "python_ns",
+                        )
+                    ),  # fmt: skip
+                ]
+                for r in results.get("breakdown", [])
+            ],
+        )
+    )
+    out.append(
+        (
             "(c) SB3 PPO training throughput (default hyperparameters, 1 torch thread)",
             ["env", "vec env", "env steps/s", "x Pendulum-v1"],
             [

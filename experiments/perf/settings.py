@@ -39,7 +39,7 @@ BATCHED_TARGETS: dict[str, dict[int, float]] = {
     "full_info": {1024: 0.75, 8192: 0.45},
 }
 SE3_TARGET_FACTOR = 0.5
-SECTIONS = ("single", "batched", "ppo", "memory")
+SECTIONS = ("single", "batched", "breakdown", "ppo", "memory")
 
 
 def default_ids() -> tuple[str, ...]:
@@ -65,6 +65,7 @@ class Settings:
     memory_n: int
     memory_steps: int
     memory_processes: str  # "each": one fresh process per id (clean RSS); "one": all in one
+    breakdown_n: int  # batch size of the time breakdown (experiments.perf.breakdown)
 
     @classmethod
     def full(cls) -> Settings:
@@ -81,6 +82,7 @@ class Settings:
             memory_n=8192,
             memory_steps=50,
             memory_processes="each",
+            breakdown_n=1024,
         )
 
     @classmethod
@@ -99,4 +101,5 @@ class Settings:
             memory_n=256,
             memory_steps=5,
             memory_processes="one",
+            breakdown_n=64,
         )

@@ -389,6 +389,32 @@ class TaskConfig:
                 raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
         return ResetOptions(initial, target, g, xi)
 
+    def sample_resets(
+        self,
+        rngs: list[np.random.Generator],
+        options: ResetOptions,
+        state: np.ndarray,
+        rows: list[int],
+    ) -> None:
+        """:meth:`sample_reset` of ``state[rows[k]]`` from ``rngs[k]`` for every ``k``, the same
+        draws and values; on the fast path (no ``g``/``xi`` options, no perturbation) the rows are
+        written together (one array assignment per column group instead of three per row)."""
+        if options.g is not None or options.xi is not None or self.perturbation != 0.0:
+            for rng, i in zip(rngs, rows, strict=True):
+                self.sample_reset(rng, options, state[i])
+            return
+        u = np.array([rng.random(2) for rng in rngs])
+        lo, hi = options.initial_speed
+        speed0 = lo + (hi - lo) * u[:, 0]
+        lo, hi = options.target_speed
+        target = lo + (hi - lo) * u[:, 1]
+        lay = self.layout
+        n = self.system.n
+        index = np.asarray(rows)
+        state[index, lay.col_g : lay.col_step] = self.identity_state
+        state[index, lay.col_xi : lay.col_xi + n] = speed0[:, None] * self.system.xi_re
+        state[index, lay.col_target] = target
+
     def sample_reset(
         self, rng: np.random.Generator, options: ResetOptions, row: np.ndarray
     ) -> None:

@@ -214,9 +214,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
             )
         if resetting:
-            defaults = c.default_options
-            for i in np.flatnonzero(auto).tolist():
-                c.sample_reset(self._rngs[i], defaults, self._state[i])
+            rows = np.flatnonzero(auto).tolist()
+            rngs = [self._rngs[i] for i in rows]
+            c.sample_resets(rngs, c.default_options, self._state, rows)
             c.task_reset(c.code, c.params, self._state, self._obs, auto)
         state = self._state
         lay = self._layout

@@ -11,9 +11,10 @@ and stages. Row offsets: :data:`ROWS_3` (SO(3), SE(2): 3-vectors, 3x3 matrices) 
 :data:`ROWS_SE3` (SE(3): 6-vectors, ``g`` as ``R`` row-major and ``p``).
 
 **Exponentials.** In the vector lanes every stage's exponential takes its Taylor series in
-``t^2`` (``t`` the rotation angle; 7 terms, truncation error below 1e-19 relative for
-``t^2 < 0.09``, i.e. exact to rounding; no sqrt, sin or cos); a scalar pass afterwards recomputes
-the closed form in the few lanes with ``t^2 >= 0.09`` (a control step at ``|xi| < 6`` has none).
+``t^2`` (``t`` the rotation angle; 10 terms, truncation error below 3e-20 relative for
+``t^2 < 1``, i.e. exact to rounding; no sqrt, sin or cos); a scalar pass afterwards recomputes
+the closed form in the lanes with ``t^2 >= 1`` (none in an environment, whose substep angle is at
+most 1).
 
 **Groups.** The system enters through ``I``, ``I^{-1}`` and the group's ``kernel_code``
 (:attr:`releq_gym.lie.MatrixLieGroup.kernel_code`), which selects the group's closed forms
@@ -54,8 +55,9 @@ _B = BLOCK
 # integrator's speed against contraction.
 FAST: bool = False
 _JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
-# the series branch of the exponentials: t^2 below this (7 Taylor terms exact to rounding)
-_SERIES_T2 = 0.09
+# the series branch of the exponentials: t^2 below this (10 Taylor terms exact to rounding); an
+# environment's substep angle is at most 1 (releq_gym.envs.config.MAX_SUBSTEP_ANGLE)
+_SERIES_T2 = 1.0
 
 
 #: Row offsets of a block for n = 3 (SO(3), SE(2)): inputs ``G`` (9: ``g`` row-major), ``X``
@@ -81,22 +83,32 @@ _R6_WIDTH = ROWS_SE3["WIDTH"]
 @nb.njit(**_JIT, inline="always")
 def _series(t2):
     """``(sin t / t, (1 - cos t) / t^2, (t - sin t) / t^3)`` as polynomials in ``t2 = t^2``
-    (Horner, ``sum_k (-t2)^k / (2k+1)!``, ``/(2k+2)!``, ``/(2k+3)!``, k = 0..6)."""
-    a = 1.0 / 6227020800.0
+    (Horner, ``sum_k (-t2)^k / (2k+1)!``, ``/(2k+2)!``, ``/(2k+3)!``, k = 0..9: the first term left
+    out is below 3e-20 relative for ``t2 < 1``)."""
+    a = -1.0 / 121645100408832000.0
+    a = a * t2 + 1.0 / 355687428096000.0
+    a = a * t2 - 1.0 / 1307674368000.0
+    a = a * t2 + 1.0 / 6227020800.0
     a = a * t2 - 1.0 / 39916800.0
     a = a * t2 + 1.0 / 362880.0
     a = a * t2 - 1.0 / 5040.0
     a = a * t2 + 1.0 / 120.0
     a = a * t2 - 1.0 / 6.0
-    a = a * t2 + 1.0
-    b = 1.0 / 87178291200.0
+    a = a * t2 + 1.0 / 1.0
+    b = -1.0 / 2432902008176640000.0
+    b = b * t2 + 1.0 / 6402373705728000.0
+    b = b * t2 - 1.0 / 20922789888000.0
+    b = b * t2 + 1.0 / 87178291200.0
     b = b * t2 - 1.0 / 479001600.0
     b = b * t2 + 1.0 / 3628800.0
     b = b * t2 - 1.0 / 40320.0
     b = b * t2 + 1.0 / 720.0
     b = b * t2 - 1.0 / 24.0
-    b = b * t2 + 0.5
-    c = 1.0 / 1307674368000.0
+    b = b * t2 + 1.0 / 2.0
+    c = -1.0 / 51090942171709440000.0
+    c = c * t2 + 1.0 / 121645100408832000.0
+    c = c * t2 - 1.0 / 355687428096000.0
+    c = c * t2 + 1.0 / 1307674368000.0
     c = c * t2 - 1.0 / 6227020800.0
     c = c * t2 + 1.0 / 39916800.0
     c = c * t2 - 1.0 / 362880.0

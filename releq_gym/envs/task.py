@@ -4,8 +4,9 @@ An environment is a mechanical system (:mod:`releq_gym.systems`) plus this task:
 relative equilibrium ``xi = initial_speed * xi_re``, reach and hold ``target_speed`` along ``xi_re``
 while keeping the transverse velocity and the transverse pose error small with little force.
 
-Everything per step runs in one compiled kernel over a batch: clip the action, integrate
-(:func:`releq_gym.mechanics.kernels.step_body`), observe, reward, flag. The single environment
+Everything per step runs in one compiled kernel over a batch, block by block of 64 environments
+(structure of arrays, vectorized): clip the action, integrate
+(:func:`releq_gym.mechanics.kernels.integrate_block`), observe, reward, flag. The single environment
 calls it with a batch of one and the vector environment with a batch of ``N``, so both produce the
 same numbers bit for bit.
 
@@ -16,7 +17,8 @@ Modules, one topic each (this module documents the task and re-exports their nam
   (``n = 3``: SE(2), SO(3)); :mod:`releq_gym.envs.task_kernels_se3` -- their SE(3) twins
   (``n = 6``, ``m = 5``); :class:`TaskConfig` picks the pair by ``group.kernel_code``;
 * :mod:`releq_gym.envs.config` -- :class:`TaskConfig`: defaults, validation, limits, reset draws;
-* :mod:`releq_gym.envs.info` -- the ``info`` dicts (single, batched, per sub-environment);
+* :mod:`releq_gym.envs.info` -- the ``info`` dicts (single, batched, per sub-environment, lazy);
+* :mod:`releq_gym.envs.threads` -- how many threads a batched step uses;
 * :mod:`releq_gym.mechanics.pose` -- the pose error's NumPy reference.
 
 Time limit

@@ -472,6 +472,14 @@ def _matvec6(M, x0, x1, x2, x3, x4, x5):
 
 
 @nb.njit(**_JIT, inline="always")
+def _mv6(diagonal, M, x0, x1, x2, x3, x4, x5):
+    """``M x``; with ``diagonal`` (a literal) only the diagonal's six products."""
+    if diagonal:
+        return M[0, 0] * x0, M[1, 1] * x1, M[2, 2] * x2, M[3, 3] * x3, M[4, 4] * x4, M[5, 5] * x5
+    return _matvec6(M, x0, x1, x2, x3, x4, x5)
+
+
+@nb.njit(**_JIT, inline="always")
 def _Ad_T_se3(E, l0, l1, l2, m0, m1, m2):
     """``Ad_E^T lam = (R^T (lam_w + lam_v x p), R^T lam_v)`` for ``E`` a 12-tuple."""
     p0, p1, p2 = E[9], E[10], E[11]
@@ -525,12 +533,12 @@ def _E12(W, j):
 
 
 @nb.njit(**_JIT, inline="always")
-def _slopes_se3(Iinv, W, j):
+def _slopes_se3(diagonal, Iinv, W, j):
     """:func:`_slopes3` on SE(3)."""
     E = _E12(W, j)
     l0, l1, l2, l3, l4, l5 = _vec6(W, _R6_LA, j)
     m0, m1, m2, m3, m4, m5 = _Ad_T_se3(E, l0, l1, l2, l3, l4, l5)
-    x0, x1, x2, x3, x4, x5 = _matvec6(Iinv, m0, m1, m2, m3, m4, m5)
+    x0, x1, x2, x3, x4, x5 = _mv6(diagonal, Iinv, m0, m1, m2, m3, m4, m5)
     t0, t1, t2, t3, t4, t5 = _vec6(W, _R6_TH, j)
     c0, c1, c2, c3, c4, c5 = _bracket_se3(t0, t1, t2, t3, t4, t5, x0, x1, x2, x3, x4, x5)
     d0, d1, d2, d3, d4, d5 = _bracket_se3(t0, t1, t2, t3, t4, t5, c0, c1, c2, c3, c4, c5)
@@ -546,14 +554,42 @@ def _slopes_se3(Iinv, W, j):
 
 @nb.njit(**_JIT)
 def integrate_block_se3(I, Iinv, W, nb_, h, substeps):
-    """:func:`integrate_block` on SE(3) (rows :data:`ROWS_SE3`; ``g = (R, p)``, ``p += R V v``)."""
+    """:func:`integrate_block` on SE(3) (rows :data:`ROWS_SE3`; ``g = (R, p)``, ``p += R V v``).
+
+    A diagonal inertia (the body frame on the principal axes, as the underwater vehicle's) takes a
+    compiled variant whose products with ``I`` and ``I^{-1}`` are the diagonal's six (a fifth of
+    the arithmetic; the same numbers but for the sign of a zero and an infinite velocity's NaN)."""
+    diagonal = True
+    for r in range(6):
+        for c in range(6):
+            if r != c and (I[r, c] != 0.0 or Iinv[r, c] != 0.0):
+                diagonal = False
+    if diagonal:
+        _integrate_se3_diagonal(I, Iinv, W, nb_, h, substeps)
+    else:
+        _integrate_se3_full(I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def _integrate_se3_diagonal(I, Iinv, W, nb_, h, substeps):
+    _integrate_se3(True, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def _integrate_se3_full(I, Iinv, W, nb_, h, substeps):
+    _integrate_se3(False, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT, inline="always")
+def _integrate_se3(diagonal, I, Iinv, W, nb_, h, substeps):
+    """The body of :func:`integrate_block_se3` (``diagonal`` a literal)."""
     hh = 0.5 * h
     w6 = h / 6.0
     for _ in range(substeps):
         for j in range(nb_):
             v0, v1, v2, v3, v4, v5 = _vec6(W, _R6_X, j)
             f0, f1, f2, f3, f4, f5 = _vec6(W, _R6_F, j)
-            L0, L1, L2, L3, L4, L5 = _matvec6(I, v0, v1, v2, v3, v4, v5)
+            L0, L1, L2, L3, L4, L5 = _mv6(diagonal, I, v0, v1, v2, v3, v4, v5)
             _set6(W, _R6_L, j, L0, L1, L2, L3, L4, L5)
             _set6(W, _R6_KS, j, v0, v1, v2, v3, v4, v5)
             _set6(W, _R6_JS, j, f0, f1, f2, f3, f4, f5)
@@ -569,7 +605,7 @@ def integrate_block_se3(I, Iinv, W, nb_, h, substeps):
             a = hh if s == 0 else h
             weight = 2.0 if s < 2 else 1.0
             for j in range(nb_):
-                k0, k1, k2, k3, k4, k5, j0, j1, j2, j3, j4, j5 = _slopes_se3(Iinv, W, j)
+                k0, k1, k2, k3, k4, k5, j0, j1, j2, j3, j4, j5 = _slopes_se3(diagonal, Iinv, W, j)
                 a0, a1, a2, a3, a4, a5 = _vec6(W, _R6_KS, j)
                 ks0, ks1, ks2 = a0 + weight * k0, a1 + weight * k1, a2 + weight * k2
                 ks3, ks4, ks5 = a3 + weight * k3, a4 + weight * k4, a5 + weight * k5
@@ -593,7 +629,7 @@ def integrate_block_se3(I, Iinv, W, nb_, h, substeps):
             E = _E12(W, j)
             l0, l1, l2, l3, l4, l5 = _vec6(W, _R6_LA, j)
             m0, m1, m2, m3, m4, m5 = _Ad_T_se3(E, l0, l1, l2, l3, l4, l5)
-            x0, x1, x2, x3, x4, x5 = _matvec6(Iinv, m0, m1, m2, m3, m4, m5)
+            x0, x1, x2, x3, x4, x5 = _mv6(diagonal, Iinv, m0, m1, m2, m3, m4, m5)
             _set6(W, _R6_X, j, x0, x1, x2, x3, x4, x5)
             for r in range(3):
                 q = (_R6_G + 3 * r) * _B + j

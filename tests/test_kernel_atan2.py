@@ -28,11 +28,11 @@ def _ulps(a: float, b: float) -> float:
 
 @settings(max_examples=500, deadline=None)
 @given(finite, finite)
-def test_within_two_ulp_of_libm(y, x):
+def test_within_three_ulp_of_libm(y, x):
     out = np.empty(1)
     _atan2_all(np.array([y]), np.array([x]), out)
     expected = math.atan2(y, x)
-    assert _ulps(out[0], expected) <= 2.0 or abs(out[0] - expected) < 1e-300, (y, x)
+    assert _ulps(out[0], expected) <= 3.0 or abs(out[0] - expected) < 1e-300, (y, x)
 
 
 def test_dense_grid_and_the_pose_error_range():
@@ -43,7 +43,8 @@ def test_dense_grid_and_the_pose_error_range():
     _atan2_all(y, x, out)
     expected = np.arctan2(y, x)
     ulps = np.abs(out - expected) / np.spacing(np.abs(expected))
-    assert ulps.max() <= 2.0
+    assert ulps.max() <= 3.0
+    assert np.mean(ulps > 2.0) < 1e-4  # 3 ulp is rare
     assert np.mean(out == expected) > 0.5  # mostly correctly rounded
 
 

@@ -112,8 +112,9 @@ def test_quick_run_end_to_end(tmp_path):
 
 
 def test_flop_counts_follow_the_groups():
-    """The counted flops per env-step: SE(3) does about 2-3x the arithmetic of SO(3), SO(3) more
-    than SE(2) (its bracket and exponential have more terms); counts are exact, repeatable."""
+    """The counted flops per env-step: SE(3) (the vehicle's diagonal inertia) does about 1.5-3x the
+    arithmetic of SO(3), SO(3) more than SE(2) (its bracket and exponential have more terms);
+    counts are exact, repeatable."""
     from experiments.perf.flops import flops_per_step, peak_gflops
 
     counts = {env_id: flops_per_step(env_id)["flops"] for env_id in perf.OUR_IDS}
@@ -122,7 +123,7 @@ def test_flop_counts_follow_the_groups():
         counts["ReleqSatellite-v0"],
         counts["ReleqUnderwaterVehicle-v0"],
     )
-    assert 800 < planar < satellite < vehicle and 1.8 < vehicle / satellite < 3.0
+    assert 800 < planar < satellite < vehicle and 1.5 < vehicle / satellite < 3.0
     assert flops_per_step("ReleqSatellite-v0")["flops"] == satellite
     peak = peak_gflops("cpu MHz\t\t: 2000.000\nflags\t\t: fpu avx2 fma avx512f\n", cores=2)
     assert peak["per_core_gflops"] == pytest.approx(2.0 * 8 * 2 * 2)

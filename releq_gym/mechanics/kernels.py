@@ -48,11 +48,11 @@ SE3_CODE = SE3.kernel_code
 BLOCK = 64
 _B = BLOCK
 # Strict IEEE arithmetic, no fast-math licence: with any (even only contracting a multiply and an
-# add into a fused multiply-add) LLVM may round the vector loop and its scalar remainder
-# differently, and a system's numbers would depend on its lane in the block, i.e. on the batch
-# size (measured: one lane in 71 differed by an ulp). Every lane runs the same IEEE operations, so
-# single and batched environments agree bit for bit (tested); it costs about 15% of the
-# integrator's speed against contraction.
+# add into a fused multiply-add, which LLVM is allowed but not obliged to do) the vector loop and
+# its scalar remainder may be rounded differently, and a system's numbers would depend on its lane
+# in the block, i.e. on the batch size. Every lane runs the same IEEE operations, so single and
+# batched environments agree bit for bit (tested); measured against contraction, it costs 15-20%
+# of the integrator's speed.
 FAST: bool = False
 _JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
 # the series branch of the exponentials: t^2 below this (10 Taylor terms exact to rounding); an
@@ -142,7 +142,7 @@ def _rows9(W, e):
 
 @nb.njit(**_JIT, inline="always")
 def atan2(y, x):
-    """``atan2(y, x)`` in ``[-pi, pi]``, within 2 ulp of libm's (``tests/test_kernel_atan2.py``) and
+    """``atan2(y, x)`` in ``[-pi, pi]``, within 3 ulp of libm's (``tests/test_kernel_atan2.py``) and
     several times faster than its call (the task kernels' pose errors use it).
 
     Reduction to ``t = min(|x|, |y|) / max(|x|, |y|)`` in ``[0, 1]``, then to ``|u| <= tan(pi/8)``

@@ -172,16 +172,16 @@ def test_pose_errors():
         abs(obs_info["pose_error"][0] - 0.3) < 0.05 and abs(obs_info["pose_error"][1] - 0.7) < 0.05
     )
     # exact check of the quotient: left-translating along the reference line does not change it
-    from releq_gym.envs.task import COL_POSE, task_reset
+    from releq_gym.envs.task import COL_POSE
 
     c = env.config
     for s in (0.0, 2.0, -7.5):
         shift = np.array([[1.0, 0, 0], [0, 1, s], [0, 0, 1]])
         env._state[0, 0:9] = (shift @ g).ravel()
-        task_reset(c.code, c.params, env._state, env._obs, env._active)
+        c.reset_rows(env._state, env._obs, env._active)
         np.testing.assert_allclose(env._state[0, COL_POSE : COL_POSE + 2], [0.3, 0.7], atol=1e-12)
     env._state[0, 0:9] = np.diag([-1.0, -1.0, 1.0]).ravel()  # heading error exactly pi, not -pi
-    task_reset(c.code, c.params, env._state, env._obs, env._active)
+    c.reset_rows(env._state, env._obs, env._active)
     assert env._state[0, COL_POSE] == math.pi
 
     sat = gym.make("ReleqSatellite-v0").unwrapped
@@ -193,7 +193,7 @@ def test_pose_errors():
         for spin in (0.0, 1.3):
             R = SO3.exp([0, 0, spin]) @ SO3.exp(e)  # R_ref = I, rotation about e3 on the left
             sat._state[0, 0:9] = R.ravel()
-            task_reset(c.code, c.params, sat._state, sat._obs, sat._active)
+            sat.config.reset_rows(sat._state, sat._obs, sat._active)
             tilt = sat._state[0, COL_POSE : COL_POSE + 2]
             a = R.T @ [0, 0, 1.0]
             assert math.isclose(

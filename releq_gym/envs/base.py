@@ -152,7 +152,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         parsed = c.reset_options(options)  # raises before seeding or drawing
         super().reset(seed=seed)
         c.sample_reset(self.np_random, parsed, self._state[0])
-        c.task_reset(c.code, c.params, self._state, self._obs, self._active)
+        c.reset_rows(self._state, self._obs, self._active)
         info, _ = c.row_info(self._state[0], c.dt)
         if self._parameters is not None:
             info["parameters"] = dict(self._parameters)

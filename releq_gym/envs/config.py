@@ -53,10 +53,9 @@ from ..validation import (
 )
 from .info import make_row_info
 from .layout import LAYOUT_3, TaskLayout, task_layout
-from .task_kernels import task_reset, task_step, task_step_parallel, task_step_serial
+from .task_kernels import task_reset, task_step_parallel, task_step_serial
 from .task_kernels_se3 import (
     task_reset_se3,
-    task_step_se3,
     task_step_se3_parallel,
     task_step_se3_serial,
 )
@@ -190,7 +189,6 @@ class TaskConfig:
     default_options: ResetOptions = field(init=False, repr=False)
     layout: TaskLayout = field(init=False, repr=False)
     frame: np.ndarray | None = field(init=False, repr=False)
-    task_step: Any = field(init=False, repr=False)
     task_step_serial: Any = field(init=False, repr=False)
     task_step_parallel: Any = field(init=False, repr=False)
     task_reset: Any = field(init=False, repr=False)
@@ -233,11 +231,11 @@ class TaskConfig:
         self.code, self.I, self.Iinv = kernel_arrays(s)
         lay = self.layout = LAYOUT_3 if s.n == 3 else task_layout(s.n, s.m, s.group.matrix_dim)
         if self.code == SE3_CODE:
-            self.task_step, self.task_reset = task_step_se3, task_reset_se3
+            self.task_reset = task_reset_se3
             self.task_step_serial = task_step_se3_serial
             self.task_step_parallel = task_step_se3_parallel
         else:
-            self.task_step, self.task_reset = task_step, task_reset
+            self.task_reset = task_reset
             self.task_step_serial = task_step_serial
             self.task_step_parallel = task_step_parallel
         self.row_info = make_row_info(lay)
@@ -388,6 +386,18 @@ class TaskConfig:
             if np.abs(xi).max() > self.xi_limit:
                 raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
         return ResetOptions(initial, target, g, xi)
+
+    def reset_rows(self, state: np.ndarray, obs: np.ndarray, mask: np.ndarray) -> None:
+        """Evaluate the freshly written rows ``state[mask]`` (observation, info; step 0) with the
+        compiled ``task_reset``, gathered into whole blocks when only some rows are reset."""
+        if mask.all():
+            self.task_reset(self.code, self.params, state, obs)
+            return
+        rows = np.flatnonzero(mask)
+        sub, sub_obs = state[rows], obs[rows]
+        self.task_reset(self.code, self.params, sub, sub_obs)
+        state[rows] = sub
+        obs[rows] = sub_obs
 
     def sample_resets(
         self,

@@ -309,20 +309,10 @@ def _evaluate_body(code, P, W, nb_):
 
 
 @nb.njit(**_FAST_JIT)
-def task_reset(code, P, state, obs, mask):
-    """Evaluate freshly written rows (``g, xi, g_ref, target``; step 0): observation and info
-    (reward 0, no force)."""
-    rows = np.flatnonzero(mask)
-    sub, sub_obs = state[rows], obs[rows]  # the rows to evaluate, gathered into whole blocks
-    _reset_rows(code, P, sub, sub_obs)
-    for k in range(rows.size):
-        state[rows[k]] = sub[k]
-        obs[rows[k]] = sub_obs[k]
-
-
-@nb.njit(**_FAST_JIT)
-def _reset_rows(code, P, state, obs):
-    """:func:`task_reset` of every row of ``state``."""
+def task_reset(code, P, state, obs):
+    """Evaluate every row of ``state``, freshly written (``g, xi, g_ref, target``; step 0):
+    observation and info (reward 0, no force). :meth:`releq_gym.envs.config.TaskConfig.reset_rows`
+    gathers the rows a reset concerns."""
     mask = np.ones(state.shape[0], dtype=np.bool_)
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):

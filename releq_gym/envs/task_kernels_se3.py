@@ -311,6 +311,12 @@ def _row6(W, row, j):
     return W[q], W[q + _B], W[q + 2 * _B], W[q + 3 * _B], W[q + 4 * _B], W[q + 5 * _B]
 
 
+@nb.njit(**_JIT, inline="always")
+def _row5(W, row, j):
+    q = row * _B + j
+    return W[q], W[q + _B], W[q + 2 * _B], W[q + 3 * _B], W[q + 4 * _B]
+
+
 @nb.njit(**_FAST_JIT)
 def _costs(P, W, nb_):
     """The rest of the evaluation, from the pose error rows (vectorized across the lanes; the
@@ -336,13 +342,13 @@ def _costs(P, W, nb_):
         d0, d1, d2 = y0 - speed_c * z0, y1 - speed_c * z1, y2 - speed_c * z2
         d3, d4, d5 = y3 - speed_c * z3, y4 - speed_c * z4, y5 - speed_c * z5
         cost_transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
-        e0, e1, e2, e3, e4, _ = _row6(W, _E, j)
+        e0, e1, e2, e3, e4 = _row5(W, _E, j)
         p0, p1, p2 = _clip(e0, m0), _clip(e1, m1), _clip(e2, m2)
         p3, p4 = _clip(e3, m3), _clip(e4, m4)
         cost_pose = p0 * p0 + p1 * p1 + p2 * p2 + p3 * p3 + p4 * p4
         target = W[_TG * _B + j]
         cost_speed = (speed_c - target) * (speed_c - target)
-        a0, a1, a2, a3, a4, _ = _row6(W, _A, j)
+        a0, a1, a2, a3, a4 = _row5(W, _A, j)
         cost_force = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + a4 * a4
         rate = w0 * cost_speed + w1 * cost_transverse + w2 * cost_pose + w3 * cost_force
         finite = (
@@ -373,20 +379,10 @@ def _costs(P, W, nb_):
 
 
 @nb.njit(**_FAST_JIT)
-def task_reset_se3(code, P, state, obs, mask):
-    """Evaluate freshly written rows (``g, xi, g_ref, target``; step 0): observation and info
-    (reward 0, no force)."""
-    rows = np.flatnonzero(mask)
-    sub, sub_obs = state[rows], obs[rows]  # the rows to evaluate, gathered into whole blocks
-    _reset_rows(code, P, sub, sub_obs)
-    for k in range(rows.size):
-        state[rows[k]] = sub[k]
-        obs[rows[k]] = sub_obs[k]
-
-
-@nb.njit(**_FAST_JIT)
-def _reset_rows(code, P, state, obs):
-    """:func:`task_reset_se3` of every row of ``state``."""
+def task_reset_se3(code, P, state, obs):
+    """Evaluate every row of ``state``, freshly written (``g, xi, g_ref, target``; step 0):
+    observation and info (reward 0, no force). :meth:`releq_gym.envs.config.TaskConfig.reset_rows`
+    gathers the rows a reset concerns."""
     mask = np.ones(state.shape[0], dtype=np.bool_)
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):

@@ -13,8 +13,7 @@ choice below only changes the speed:
   cannot run two at once; the step then runs serially instead of waiting), and in a process forked
   from one that has used the thread pool (GNU OpenMP's pool does not survive ``fork``).
 * On a machine whose cores are busy with other work a parallel step waits for the operating system
-  to schedule its threads (measured: a 1024-environment step went from 0.08 ms serially to a median
-  of 16 ms on two threads while two other processes kept both cores busy). The vector environment
+  to schedule its threads, which can cost more than the whole serial step. The vector environment
   therefore times its steps (:class:`AdaptiveThreads`): it runs the mode (one thread or all) whose
   recent median time per step is lower, and re-tries the other one at intervals that double while
   it stays the slower (from 64 to 4096 steps).

@@ -183,7 +183,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 self._rngs[i], _ = seeding.np_random(seeds[i])
             c.sample_reset(self._rngs[i], parsed, self._state[i])
         self.info_generation += 1
-        c.task_reset(c.code, c.params, self._state, self._obs, mask)
+        c.reset_rows(self._state, self._obs, mask)
         self._autoreset[mask] = False
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
@@ -217,7 +217,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             rows = np.flatnonzero(auto).tolist()
             rngs = [self._rngs[i] for i in rows]
             c.sample_resets(rngs, c.default_options, self._state, rows)
-            c.task_reset(c.code, c.params, self._state, self._obs, auto)
+            c.reset_rows(self._state, self._obs, auto)
         state = self._state
         lay = self._layout
         terminated = state[:, lay.col_terminated] != 0.0

@@ -51,8 +51,7 @@ _B = BLOCK
 # add into a fused multiply-add, which LLVM is allowed but not obliged to do) the vector loop and
 # its scalar remainder may be rounded differently, and a system's numbers would depend on its lane
 # in the block, i.e. on the batch size. Every lane runs the same IEEE operations, so single and
-# batched environments agree bit for bit (tested); measured against contraction, it costs 15-20%
-# of the integrator's speed.
+# batched environments agree bit for bit (tested), at some cost in the integrator's speed.
 FAST: bool = False
 _JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
 # the series branch of the exponentials: t^2 below this (10 Taylor terms exact to rounding); an

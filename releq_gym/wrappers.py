@@ -24,7 +24,9 @@ Units
 * :class:`ActionNoise` -- standard deviation in action units (``[-1, 1]`` is ``+-max_force``).
 * :class:`ActionDelay` -- a whole number of control steps.
 * :class:`ExternalDisturbance` -- force units (the units of ``max_force``; torques for the
-  satellite), and force units per square-root time unit for the random walk.
+  satellite), and force units per square-root time unit for the random walk; on the input
+  channels (matched) or on the whole body (any direction, e.g. the unmatched one along
+  ``I xi_re``).
 * :class:`RandomizedParameters` -- relative half-widths (dimensionless) per physical keyword.
 * The control step is the environments' keyword ``steps_per_period`` (``dt = 2 pi /
   steps_per_period``), not a wrapper.
@@ -56,6 +58,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from .envs.randomize import draw_parameters, parameter_widths
 from .validation import ArgumentTypeError, finite_array, integer, nonnegative
 
 __all__ = [
@@ -322,31 +325,46 @@ class ActionDelay(_Perturbation):
 
 
 class ExternalDisturbance(_Perturbation):
-    """An external force on the actuated channels, constant or a random walk.
+    """An external force, constant or a random walk, on the input channels or on the whole body.
 
-    The environment receives ``action + d / max_force`` (``max_force`` of the unwrapped env) and
-    clips it to ``[-1, 1]`` as every action: the disturbance ``d`` (force units, one component per
-    input ``b_i``) acts through the input forces, i.e. it is a *matched* disturbance, and the total
-    force never exceeds the bound. Per episode, at reset:
+    ``channels="inputs"`` (default): the environment receives ``action + d / max_force``
+    (``max_force`` of the unwrapped env) and clips it to ``[-1, 1]`` as every action: the
+    disturbance ``d`` (force units, one component per input ``b_i``) acts through the input
+    forces, i.e. it is a *matched* disturbance, and the total force never exceeds the bound.
+
+    ``channels="body"``: ``d`` is a generalized body force of ``n`` components (torques about and
+    forces along the body axes of ``env.unwrapped.system``, in the dual basis), held on the
+    system through :meth:`releq_gym.envs.ReleqEnv.set_external_force` and added to the input
+    force outside the bound: any direction, also one no input can push. ``direction="unmatched"``
+    takes ``+-I xi_re / |I xi_re|`` (sign drawn per episode): a push or drag along the relative
+    equilibrium's own direction, outside the span of the input forces (Assumption 2 makes
+    ``xi_re`` independent of the ``b_i = I^-1 f_i``), i.e. straight at the speed the task
+    controls.
+
+    Per episode, at reset:
 
     * ``d_0 = magnitude * direction`` with ``direction`` the given unit vector, or, when
-      ``direction`` is ``None`` (default), a uniformly random unit vector of ``R^m`` drawn from the
-      wrapper's generator;
-    * then at every step ``d_{k+1} = d_k + walk_std * sqrt(dt) * z_k``, ``z_k ~ N(0, I_m)``
+      ``direction`` is ``None`` (default), a uniformly random unit vector of ``R^m`` (``R^n`` for
+      the body) drawn from the wrapper's generator;
+    * then at every step ``d_{k+1} = d_k + walk_std * sqrt(dt) * z_k``, ``z_k ~ N(0, I)``
       (a Brownian force; ``walk_std = 0``: a constant one).
 
-    ``info["disturbance"]`` is the ``d`` of the step (present when the wrapper is active); ``info["force"]`` stays the total force the
-    environment applied (agent plus disturbance, after the clip).
+    ``info["disturbance"]`` is the ``d`` of the step (present when the wrapper is active);
+    ``info["force"]`` stays the input force the environment applied (for ``"inputs"``: agent plus
+    disturbance, after the clip).
 
     Args:
-        env: A single releq_gym environment (needs ``max_force`` and ``dt``).
+        env: A single releq_gym environment (needs ``max_force`` and ``dt``; for ``"body"``
+            ``system`` and ``set_external_force``).
         magnitude: ``|d_0|`` in force units (``>= 0``).
-        direction: Unit direction of ``d_0`` (length ``m``, normalised here), or ``None``.
+        direction: Unit direction of ``d_0`` (length ``m``, or ``n`` for ``"body"``; normalised
+            here), ``"unmatched"`` (``"body"`` only), or ``None``.
         walk_std: Random-walk intensity in force units per ``sqrt(time unit)`` (``>= 0``).
+        channels: ``"inputs"`` or ``"body"``.
 
     Raises:
-        ValueError: For a negative or non-finite ``magnitude`` / ``walk_std``, or a zero or
-            non-finite ``direction`` of the wrong length.
+        ValueError: For a negative or non-finite ``magnitude`` / ``walk_std``, an unknown
+            ``channels``, or a zero or non-finite ``direction`` of the wrong length.
     """
 
     _tag = _TAGS["Disturbance"]
@@ -356,18 +374,41 @@ class ExternalDisturbance(_Perturbation):
         env: gym.Env[Any, Any],
         magnitude: float = 0.0,
         *,
-        direction: Sequence[float] | None = None,
+        direction: Sequence[float] | str | None = None,
         walk_std: float = 0.0,
+        channels: str = "inputs",
     ) -> None:
         super().__init__(env)
         self.magnitude = nonnegative("magnitude", magnitude)
         self.walk_std = nonnegative("walk_std", walk_std)
-        self._shape = _action_shape(env)
+        if channels not in ("inputs", "body"):
+            raise ValueError(f"channels must be 'inputs' or 'body', got {channels!r}")
+        self.channels = channels
         base = env.unwrapped
         self.max_force = float(base.max_force)  # type: ignore[attr-defined]
         self.dt = float(base.dt)  # type: ignore[attr-defined]
+        self._unmatched: np.ndarray | None = None
+        if channels == "body":
+            system = getattr(base, "system", None)
+            if system is None or not hasattr(base, "set_external_force"):
+                raise TypeError(
+                    f"channels='body' needs a releq_gym environment (set_external_force), got {env}"
+                )
+            self._shape: tuple[int, ...] = (int(system.n),)
+            momentum = np.asarray(system.inertia, dtype=float) @ np.asarray(system.xi_re)
+            self._unmatched = momentum / float(np.linalg.norm(momentum))
+        else:
+            self._shape = _action_shape(env)
         self.direction: np.ndarray | None = None
-        if direction is not None:
+        self._use_unmatched = False
+        if isinstance(direction, str):
+            if direction != "unmatched" or channels != "body":
+                raise ValueError(
+                    "direction must be a vector, None, or 'unmatched' (with channels='body'), "
+                    f"got {direction!r}"
+                )
+            self._use_unmatched = True
+        elif direction is not None:
             d = finite_array("direction", direction, self._shape)
             norm = float(np.linalg.norm(d))
             if norm == 0.0:
@@ -386,7 +427,10 @@ class ExternalDisturbance(_Perturbation):
         obs, info = self.env.reset(seed=seed, options=options)
         self._reseed(seed)
         u = self.rng.standard_normal(self._shape)
-        if self.direction is not None:
+        if self._use_unmatched:
+            assert self._unmatched is not None
+            unit = self._unmatched if u[0] >= 0.0 else -self._unmatched
+        elif self.direction is not None:
             unit = self.direction
         else:
             norm = float(np.linalg.norm(u))
@@ -402,7 +446,10 @@ class ExternalDisturbance(_Perturbation):
         d = self.force
         if not self.active:
             return self.env.step(action)
-        action = np.asarray(action, dtype=np.float64) + d / self.max_force
+        if self.channels == "body":
+            self.env.unwrapped.set_external_force(d)  # type: ignore[attr-defined]
+        else:
+            action = np.asarray(action, dtype=np.float64) + d / self.max_force
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = dict(info)
         info["disturbance"] = d.copy()
@@ -453,8 +500,10 @@ class RandomizedParameters(_Perturbation):
     stays the nominal system (the model the scripted and MPC agents use); ``info["parameters"]``
     holds the simulated values of the episode.
 
-    All widths 0 (the default): ``set_parameters`` is never called and nothing changes.
-    Per-sub-environment parameters of the batched environment are not covered by this wrapper.
+    All widths 0 (the default): ``set_parameters`` is never called and nothing changes. The
+    environments' ``randomize`` keyword draws the same kind of parameters inside the compiled
+    step, from the environment's own ``np_random`` and per sub-environment in the vector
+    environment (:mod:`releq_gym.envs.randomize`); this wrapper keeps its own generator.
 
     Args:
         env: A single releq_gym environment (with ``physical_parameters`` / ``set_parameters``).
@@ -472,19 +521,9 @@ class RandomizedParameters(_Perturbation):
         super().__init__(env)
         physical = physical_parameters(env)
         name_of_env = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
-        self.widths: dict[str, float] = {}
-        for name, width in dict(widths or {}).items():
-            if name not in physical:
-                raise ValueError(
-                    f"widths: {name!r} is not a physical parameter of {name_of_env}; "
-                    f"known: {', '.join(sorted(physical))}"
-                )
-            w = nonnegative(f"widths[{name!r}]", width)
-            if w >= 1.0:
-                raise ValueError(
-                    f"widths[{name!r}] must be < 1 (a relative half-width), got {width!r}"
-                )
-            self.widths[name] = w
+        self.widths: dict[str, float] = parameter_widths(
+            dict(widths or {}), physical, name_of_env, where="widths"
+        )
         self.nominal = {name: physical[name] for name in self.widths}
         self.parameters: dict[str, Any] = dict(self.nominal)
 
@@ -494,15 +533,7 @@ class RandomizedParameters(_Perturbation):
         return any(self.widths.values())
 
     def _draw(self) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for name, w in self.widths.items():
-            value = self.nominal[name]
-            if isinstance(value, (int, float)):
-                out[name] = float(value) * (1.0 + w * float(self.rng.uniform(-1.0, 1.0)))
-            else:
-                u = self.rng.uniform(-1.0, 1.0, size=len(value))
-                out[name] = tuple(float(v) * (1.0 + w * float(x)) for v, x in zip(value, u))
-        return out
+        return draw_parameters(self.rng, self.nominal, self.widths)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -60,14 +60,22 @@ def test_the_n3_layout_is_the_module_constants():
     lay = lay_module.task_layout(3, 2, 3)
     assert lay == lay_module.LAYOUT_3
     for field in lay.__dataclass_fields__:
-        if field.startswith(("col_", "p_")) or field in ("state_width", "param_width", "obs_dim"):
+        if field.startswith(("col_", "p_", "m_")) or field in (
+            "state_width",
+            "param_width",
+            "model_width",
+            "obs_dim",
+        ):
             assert getattr(lay_module, field.upper()) == getattr(lay, field), field
     assert lay.info_fields() == lay_module.INFO_FIELDS
     assert lay.observation_layout == lay_module.OBSERVATION_LAYOUT
     six = lay_module.task_layout(6, 5, 4)
     assert six.obs_dim == 14 and six.observation_layout["pose"] == slice(9, 14)
-    # g, xi, g_ref, 5 numbers, pose (5), 4 costs, force (5), 4 flags: every column once
-    assert six.state_width == 16 + 6 + 16 + 5 + 5 + 4 + 5 + 4
+    # g, xi, g_ref, 5 numbers, pose (5), 4 costs, force (5), 4 flags, external force (6): every
+    # column once
+    assert six.state_width == 16 + 6 + 16 + 5 + 5 + 4 + 5 + 4 + 6
+    # I, I^-1, forces (6 x 5), speed row, diagonal flag
+    assert six.model_width == 36 + 36 + 30 + 6 + 1
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -81,6 +81,11 @@ def make_cell_env(spec: CellSpec) -> gym.Env[Any, Any]:
         if spec.kind == "disturbance":
             return ExternalDisturbance(env, magnitude=size * max_force)
         return ExternalDisturbance(env, walk_std=size * max_force)
+    if spec.kind == "disturbance_unmatched":
+        max_force = float(env.unwrapped.max_force)  # type: ignore[attr-defined]
+        return ExternalDisturbance(
+            env, magnitude=size * max_force, channels="body", direction="unmatched"
+        )
     if spec.kind == "parameters":
         return RandomizedParameters(env, {name: size for name in physical_parameters(env)})
     return env

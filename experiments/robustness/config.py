@@ -62,6 +62,10 @@ KINDS: dict[str, str] = {
         "intensity of a random-walk matched force starting at 0, as a fraction of max_force per "
         "sqrt(time unit)"
     ),
+    "disturbance_unmatched": (
+        "magnitude of a constant body force along +-I xi_re (the relative equilibrium's direction, "
+        "outside the inputs' span; sign random per episode), as a fraction of max_force"
+    ),
     "steps_per_period": "control steps per 2 pi time units (the environment's keyword; 64 nominal)",
     "parameters": (
         "relative half-width of the per-episode physical parameters (every physical keyword of "

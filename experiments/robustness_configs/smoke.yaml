@@ -15,6 +15,7 @@ perturbations:
   action_delay: {sizes: [0, 2]}
   disturbance: {sizes: [0, 0.05]}
   disturbance_walk: {sizes: [0, 0.05]}
+  disturbance_unmatched: {sizes: [0, 0.01]}
   steps_per_period: {sizes: [64, 16]}
   parameters: {sizes: [0, 0.1]}
 agents:

@@ -29,6 +29,7 @@ perturbations:
   action_delay: {sizes: [0, 1, 2, 4, 8]}
   disturbance: {sizes: [0, 0.003, 0.01, 0.03, 0.1]}
   disturbance_walk: {sizes: [0, 0.001, 0.003, 0.01, 0.03]}
+  disturbance_unmatched: {sizes: [0, 0.0003, 0.001, 0.003, 0.01]}
   steps_per_period: {sizes: [64, 32, 16, 8]}
   parameters: {sizes: [0, 0.05, 0.1, 0.2, 0.3]}
 agents:

@@ -9,13 +9,20 @@ Lifecycle: ``step`` before the first ``reset``, and ``step`` after an episode en
 (``terminated`` or ``truncated``) without a ``reset``, raise ``RuntimeError`` (an ended episode
 is never continued, so its termination charge is never paid twice). A ``reset`` whose
 ``options`` are rejected raises before seeding or drawing: the generator is untouched.
+
+Perturbations the environment itself carries (both off by default):
+
+* ``randomize={keyword: relative half-width}``: physical parameters drawn per episode from
+  ``np_random`` (:mod:`releq_gym.envs.randomize`), the true values in ``info["parameters"]``;
+* :meth:`ReleqEnv.set_external_force`: an external body force (any direction, matched or not)
+  held from the next step on, the kernel adding it to ``F u``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -23,8 +30,10 @@ import numpy as np
 from gymnasium import spaces
 
 from ..mechanics import MechanicalSystem
+from ..validation import finite_array
 from .attributes import TaskAttributes
 from .config import TaskConfig
+from .randomize import ParameterRandomizer
 
 #: Video playback speed: simulated time units per second of video (``render_fps = SPEED / dt``).
 PLAYBACK_SPEED = 1.0
@@ -55,10 +64,15 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         *,
         render_mode: str | None = None,
         parameters: str = "the system's parameters",
+        physical: Mapping[str, Any] | None = None,
+        builder: Callable[..., MechanicalSystem] | None = None,
+        randomize: Mapping[str, float] | None = None,
         **task_kwargs: Any,
     ) -> None:
         # the task keywords (steps_per_period, duration, max_force, ...) are TaskConfig's,
-        # validated and documented there and in the subclasses' signatures
+        # validated and documented there and in the subclasses' signatures; `physical` (the
+        # nominal physical keywords) and `builder` (keywords -> system) serve set_parameters and
+        # randomize
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
@@ -90,8 +104,13 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         self._nominal = self._config
         self._pending: tuple[TaskConfig, dict[str, Any] | None] | None = None
         self._parameters: dict[str, Any] | None = None
-        self._physical: dict[str, Any] = {}
-        self._system_builder: Callable[..., MechanicalSystem] | None = None
+        self._physical: dict[str, Any] = dict(physical or {})
+        self._system_builder: Callable[..., MechanicalSystem] | None = builder
+        self._randomizer = ParameterRandomizer(
+            self._config, self._physical, builder, randomize, type(self).__name__
+        )
+        #: The model array of the episode (one row when randomized, else none).
+        self._model = self._randomizer.empty(1)
 
     # ------------------------------------------------------------------ re-parameterisation
     @property
@@ -121,12 +140,43 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
             )
         if self._system_builder is None:  # pragma: no cover - a ReleqEnv(system) without builder
             raise NotImplementedError(f"{type(self).__name__} has no physical parameters to set")
+        if self._randomizer.active:
+            raise ValueError(
+                "set_parameters: this environment draws its parameters itself (randomize="
+                f"{self._randomizer.widths}); use one of the two"
+            )
         if not physical:
             self._pending = (self._nominal, None)
             return
         values = {**self._physical, **physical}
         config = dataclasses.replace(self._nominal, system=self._system_builder(**values))
         self._pending = (config, values)
+
+    @property
+    def randomize(self) -> dict[str, float]:
+        """The ``randomize`` widths (empty: the nominal parameters every episode)."""
+        return dict(self._randomizer.widths)
+
+    @property
+    def external_force(self) -> np.ndarray:
+        """The external body force held on the system (``n`` numbers, a copy; zero by default)."""
+        lay = self._config.layout
+        return self._state[0, lay.col_ext : lay.col_ext + lay.n].copy()
+
+    def set_external_force(self, force: Any) -> None:
+        """Hold the external body force ``force`` from the next step on, until set again (a reset
+        keeps it; zeros remove it).
+
+        ``force`` is a generalized force of ``system`` in the dual basis of its algebra
+        coordinates (``n`` numbers, force units: torques about and forces along the body axes of
+        ``system``, as the columns of ``system.forces``), added to the input force ``F u`` over each
+        step. Any direction: in the span of the inputs (a matched disturbance) or not.
+
+        Raises:
+            ValueError: Unless ``force`` is finite with shape ``(n,)``.
+        """
+        lay = self._config.layout
+        self._state[0, lay.col_ext : lay.col_ext + lay.n] = finite_array("force", force, (lay.n,))
 
     # ------------------------------------------------------------------ scripted controllers
     def controller_state(self) -> dict[str, Any]:
@@ -151,8 +201,12 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         c = self._config
         parsed = c.reset_options(options)  # raises before seeding or drawing
         super().reset(seed=seed)
+        if self._randomizer.active:
+            drawn = self._randomizer.draw(self.np_random)
+            self._model[0] = self._randomizer.model_row(drawn)
+            self._parameters = drawn
         c.sample_reset(self.np_random, parsed, self._state[0])
-        c.reset_rows(self._state, self._obs, self._active)
+        c.reset_rows(self._state, self._obs, self._active, self._model)
         info, _ = c.row_info(self._state[0], c.dt)
         if self._parameters is not None:
             info["parameters"] = dict(self._parameters)
@@ -178,7 +232,15 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         c = self._config
         if (
             c.task_step_serial(
-                c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, self._active
+                c.code,
+                c.I,
+                c.Iinv,
+                c.params,
+                self._state,
+                buffer,
+                self._obs,
+                self._active,
+                self._model,
             )
             >= 0
         ):

@@ -194,6 +194,7 @@ class TaskConfig:
     task_reset: Any = field(init=False, repr=False)
     row_info: Any = field(init=False, repr=False)
     identity_state: np.ndarray = field(init=False, repr=False)
+    no_model: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         s = self.system
@@ -239,6 +240,7 @@ class TaskConfig:
             self.task_step_serial = task_step_serial
             self.task_step_parallel = task_step_parallel
         self.row_info = make_row_info(lay)
+        self.no_model = np.zeros((0, lay.model_width))
         n, m = s.n, s.m
         P = np.zeros(lay.param_width)
         P[lay.p_dt] = self.dt
@@ -387,15 +389,24 @@ class TaskConfig:
                 raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
         return ResetOptions(initial, target, g, xi)
 
-    def reset_rows(self, state: np.ndarray, obs: np.ndarray, mask: np.ndarray) -> None:
+    def reset_rows(
+        self,
+        state: np.ndarray,
+        obs: np.ndarray,
+        mask: np.ndarray,
+        model: np.ndarray | None = None,
+    ) -> None:
         """Evaluate the freshly written rows ``state[mask]`` (observation, info; step 0) with the
-        compiled ``task_reset``, gathered into whole blocks when only some rows are reset."""
+        compiled ``task_reset``, gathered into whole blocks when only some rows are reset
+        (``model``: the rows' model array, :mod:`releq_gym.envs.layout`; ``None`` or empty: the
+        shared system)."""
+        M = self.no_model if model is None or model.shape[0] == 0 else model
         if mask.all():
-            self.task_reset(self.code, self.params, state, obs)
+            self.task_reset(self.code, self.params, state, obs, M)
             return
         rows = np.flatnonzero(mask)
         sub, sub_obs = state[rows], obs[rows]
-        self.task_reset(self.code, self.params, sub, sub_obs)
+        self.task_reset(self.code, self.params, sub, sub_obs, M[rows] if M.shape[0] else M)
         state[rows] = sub
         obs[rows] = sub_obs
 

@@ -3,7 +3,15 @@
 One float64 row per environment (``state[i]``): ``g`` (9, row-major), ``xi`` (3), ``g_ref`` (9),
 the step count, the target speed, then the outputs of the last step: reward, speed, transverse
 velocity, pose error (2), the four cost terms, the applied force (2), terminated, truncated,
-diverged, termination charge. Observations go to a separate ``(N, OBS_DIM)`` float32 array.
+diverged, termination charge, then the external body force (3, an input the environment holds
+until it is set again: :meth:`releq_gym.envs.ReleqEnv.set_external_force`). Observations go to a
+separate ``(N, OBS_DIM)`` float32 array.
+
+A *model row* (``model[i]``, :data:`MODEL_WIDTH` floats) carries a sub-environment's own physical
+data when its parameters are drawn per episode (the ``randomize`` keyword): ``I`` (9), ``I^{-1}``
+(9), the body forces (6, as ``P_FORCES``), the speed row (3, as ``P_SPEED_ROW``) and a flag that
+``I`` is diagonal. The kernels read it instead of the shared ``I``, ``I^{-1}`` and parameters when
+the model array has rows; an empty one (0 rows) means the shared system for every row.
 
 The module constants are the layout of ``n = 3`` (group dimension), ``m = 2`` (inputs) and 3x3
 matrices (SE(2), SO(3)), used as compile-time constants by :mod:`releq_gym.envs.task_kernels`.
@@ -37,7 +45,8 @@ COL_TERMINATED = 34
 COL_TRUNCATED = 35
 COL_DIVERGED = 36
 COL_PENALTY = 37  # termination charge of the last step (0 unless it terminated)
-STATE_WIDTH = 38
+COL_EXT = 38  # 3: external body force (dual basis), added to F u
+STATE_WIDTH = 41
 
 # ---------------------------------------------------------------------------- parameters
 P_DT = 0
@@ -51,6 +60,14 @@ P_SPEED_ROW = 11  # 3: speed = P[11:14] . xi
 P_XI_RE = 14  # 3
 P_FORCES = 17  # 6: F[r, j] at 17 + 2 r + j  (body forces f_j, dual basis)
 PARAM_WIDTH = 23
+
+# ---------------------------------------------------------------------------- model row
+M_I = 0  # 9: I row-major
+M_IINV = 9  # 9: I^-1 row-major
+M_FORCES = 18  # 6: as P_FORCES
+M_SPEED_ROW = 24  # 3: as P_SPEED_ROW
+M_DIAGONAL = 27  # 1.0 if I and I^-1 are diagonal
+MODEL_WIDTH = 28
 
 # ---------------------------------------------------------------------------- observation
 OBS_DIM = 8
@@ -116,6 +133,7 @@ class TaskLayout:
     col_truncated: int
     col_diverged: int
     col_penalty: int
+    col_ext: int
     state_width: int
     p_dt: int
     p_max_force: int
@@ -128,6 +146,12 @@ class TaskLayout:
     p_xi_re: int
     p_forces: int
     param_width: int
+    m_I: int
+    m_Iinv: int
+    m_forces: int
+    m_speed_row: int
+    m_diagonal: int
+    model_width: int
     obs_dim: int
 
     @property
@@ -172,7 +196,7 @@ def task_layout(n: int, m: int, k: int) -> TaskLayout:
         ("col_target", 1), ("col_reward", 1), ("col_speed", 1), ("col_transverse", 1),
         ("col_pose", n - 1), ("col_cost_speed", 1), ("col_cost_transverse", 1),
         ("col_cost_pose", 1), ("col_cost_force", 1), ("col_force", m), ("col_terminated", 1),
-        ("col_truncated", 1), ("col_diverged", 1), ("col_penalty", 1),
+        ("col_truncated", 1), ("col_diverged", 1), ("col_penalty", 1), ("col_ext", n),
     ):  # fmt: skip
         col[name] = at
         at += width
@@ -186,6 +210,14 @@ def task_layout(n: int, m: int, k: int) -> TaskLayout:
         col[name] = at
         at += width
     col["param_width"] = at
+    at = 0
+    for name, width in (
+        ("m_I", n * n), ("m_Iinv", n * n), ("m_forces", n * m), ("m_speed_row", n),
+        ("m_diagonal", 1),
+    ):  # fmt: skip
+        col[name] = at
+        at += width
+    col["model_width"] = at
     return TaskLayout(n=n, m=m, k=k, obs_dim=2 * n + 2, **col)
 
 

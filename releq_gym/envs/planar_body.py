@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 from ..systems import planar_body
@@ -211,6 +212,7 @@ class PlanarBodyEnv(ReleqEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
+        randomize: Mapping[str, float] | None = None,
         offset_limit: float | None = DEFAULT_OFFSET_LIMIT,
         max_episode_steps: int | None = None,
     ) -> None:
@@ -220,6 +222,9 @@ class PlanarBodyEnv(ReleqEnv):
             render_mode=render_mode,
             max_episode_steps=max_episode_steps,
             parameters="mass, inertia, arm",
+            physical={"mass": mass, "inertia": inertia, "arm": arm},
+            builder=planar_body,
+            randomize=randomize,
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,
@@ -231,8 +236,6 @@ class PlanarBodyEnv(ReleqEnv):
             xi_limit=xi_limit,
             pose_limit=(math.pi, _offset_limit(offset_limit, xi_limit, duration, perturbation)),
         )
-        self._physical = {"mass": mass, "inertia": inertia, "arm": arm}
-        self._system_builder = planar_body
 
     def _make_renderer(self) -> PlanarRenderer:
         assert self.render_mode is not None  # a renderer is made only when rendering
@@ -270,6 +273,7 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
+        randomize: Mapping[str, float] | None = None,
         offset_limit: float | None = DEFAULT_OFFSET_LIMIT,
     ) -> None:
         super().__init__(
@@ -280,6 +284,9 @@ class PlanarBodyVectorEnv(ReleqVectorEnv):
             info=info,
             num_threads=num_threads,
             parameters="mass, inertia, arm",
+            physical={"mass": mass, "inertia": inertia, "arm": arm},
+            builder=planar_body,
+            randomize=randomize,
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..systems import satellite
@@ -178,6 +178,7 @@ class SatelliteEnv(ReleqEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
+        randomize: Mapping[str, float] | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
         super().__init__(
@@ -185,6 +186,9 @@ class SatelliteEnv(ReleqEnv):
             render_mode=render_mode,
             max_episode_steps=max_episode_steps,
             parameters="inertia",
+            physical={"inertia": inertia},
+            builder=satellite,
+            randomize=randomize,
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,
@@ -196,8 +200,6 @@ class SatelliteEnv(ReleqEnv):
             xi_limit=xi_limit,
             pose_limit=(math.pi, math.pi),
         )
-        self._physical = {"inertia": inertia}
-        self._system_builder = satellite
 
     def _make_renderer(self) -> SatelliteRenderer:
         assert self.render_mode is not None  # a renderer is made only when rendering
@@ -233,6 +235,7 @@ class SatelliteVectorEnv(ReleqVectorEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
+        randomize: Mapping[str, float] | None = None,
     ) -> None:
         super().__init__(
             satellite(inertia),
@@ -242,6 +245,9 @@ class SatelliteVectorEnv(ReleqVectorEnv):
             info=info,
             num_threads=num_threads,
             parameters="inertia",
+            physical={"inertia": inertia},
+            builder=satellite,
+            randomize=randomize,
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,

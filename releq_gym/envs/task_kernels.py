@@ -30,6 +30,7 @@ from .layout import (
     COL_COST_SPEED,
     COL_COST_TRANSVERSE,
     COL_DIVERGED,
+    COL_EXT,
     COL_FORCE,
     COL_G_REF,
     COL_PENALTY,
@@ -42,6 +43,11 @@ from .layout import (
     COL_TRANSVERSE,
     COL_TRUNCATED,
     COL_XI,
+    M_FORCES,
+    M_I,
+    M_IINV,
+    M_SPEED_ROW,
+    MODEL_WIDTH,
     P_DT,
     P_FORCES,
     P_MAX_FORCE,
@@ -55,7 +61,7 @@ from .layout import (
 )
 from .threads import run_step
 
-__all__ = ["task_reset", "task_step", "task_step_parallel", "task_step_serial"]
+__all__ = ["no_model", "task_reset", "task_step", "task_step_parallel", "task_step_serial"]
 
 _JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 _FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
@@ -77,22 +83,34 @@ _SP, _TR, _RW, _C, _DV, _TC, _PN = (
     _GR + 28,
     _GR + 29,
 )
-_WIDTH = max(ROWS_3["WIDTH"], _GR + 30)
+# per-lane systems (a model array with rows): I and I^-1 in the integrator's rows I, IINV, the
+# speed row after them
+_LI, _LV, _LS = ROWS_3["I"], ROWS_3["IINV"], ROWS_3["LANES_WIDTH"]
+_WIDTH = max(_LS + 3, _GR + 30)
 _B = BLOCK
 
 
 # ---------------------------------------------------------------------------- kernels
-def task_step(code, I, Iinv, P, state, action, obs, active, threads=1):
+def no_model(width: int = MODEL_WIDTH) -> np.ndarray:
+    """The empty model array: every row simulates the shared system."""
+    return np.zeros((0, width))
+
+
+def task_step(code, I, Iinv, P, state, action, obs, active, threads=1, model=None):
     """Advance every active row by one control step of ``action[i]`` (shape ``(N, 2)``).
 
     Returns -1, or the index of the first active row with a non-finite action (then nothing has
-    been changed). Actions are clipped to ``[-1, 1]``; the force ``u = max_force * action`` is held
-    over the step (``substeps`` internal RKMK4 steps). The rows go through the compiled pass in
+    been changed). Actions are clipped to ``[-1, 1]``; the force ``F u + f_ext`` (``u = max_force *
+    action``, ``f_ext`` the row's external force columns) is held over the step (``substeps``
+    internal RKMK4 steps). ``model`` (``(N, MODEL_WIDTH)``, :mod:`releq_gym.envs.layout`) gives
+    every row a system of its own (``I``, ``I^{-1}``, forces, speed row); ``None`` or an empty one:
+    the shared ``I``, ``Iinv`` and ``P`` for all. The rows go through the compiled pass in
     blocks, split over ``threads`` threads when threads pay (:func:`releq_gym.envs.threads.run_step`,
     :func:`task_step_parallel`); a row's result does not depend on the thread count, its block or
     its lane.
     """
-    args = (code, I, Iinv, P, state, action, obs, active)
+    M = no_model() if model is None else model
+    args = (code, I, Iinv, P, state, action, obs, active, M)
     return run_step(task_step_serial, task_step_parallel, args, state.shape[0], threads)
 
 
@@ -106,19 +124,19 @@ def _first_bad_action(action, active):
 
 
 @nb.njit(**_FAST_JIT)
-def task_step_serial(code, I, Iinv, P, state, action, obs, active):
+def task_step_serial(code, I, Iinv, P, state, action, obs, active, M):
     """:func:`task_step` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
-        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W)
+        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M)
     return -1
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
-def task_step_parallel(code, I, Iinv, P, state, action, obs, active, threads):
+def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, threads):
     """:func:`task_step` with the blocks split into ``threads`` contiguous chunks, one per thread
     (numba's ``prange``)."""
     bad = _first_bad_action(action, active)
@@ -128,32 +146,42 @@ def task_step_parallel(code, I, Iinv, P, state, action, obs, active, threads):
     for chunk in nb.prange(threads):
         W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W)
+            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M)
     return -1
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W):
+def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M):
     """One control step of rows ``i0 .. i0 + BLOCK - 1`` (fewer at the end)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[P_SUBSTEPS])
     mf = P[P_MAX_FORCE]
+    lanes = M.shape[0] > 0
     for j in range(nb_):
         i = i0 + j
         u0 = mf * min(max(action[i, 0], -1.0), 1.0)
         u1 = mf * min(max(action[i, 1], -1.0), 1.0)
         for r in range(3):
-            W[(_F + r) * _B + j] = P[P_FORCES + 2 * r] * u0 + P[P_FORCES + 2 * r + 1] * u1
+            if lanes:
+                f = M[i, M_FORCES + 2 * r] * u0 + M[i, M_FORCES + 2 * r + 1] * u1
+                W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
+            else:
+                f = P[P_FORCES + 2 * r] * u0 + P[P_FORCES + 2 * r + 1] * u1
+            W[(_F + r) * _B + j] = f + state[i, COL_EXT + r]
             W[(_X + r) * _B + j] = state[i, COL_XI + r]
             for c in range(3):
                 W[(_G + 3 * r + c) * _B + j] = state[i, 3 * r + c]
-    integrate_block(code, I, Iinv, W, nb_, P[P_DT] / substeps, substeps)
+        if lanes:
+            for k in range(9):
+                W[(_LI + k) * _B + j] = M[i, M_I + k]
+                W[(_LV + k) * _B + j] = M[i, M_IINV + k]
+    integrate_block(code, I, Iinv, W, nb_, P[P_DT] / substeps, substeps, lanes)
     for j in range(nb_):
         i = i0 + j
         _load_task(state, i, W, j, state[i, COL_STEP] + 1.0)
         W[_A * _B + j] = min(max(action[i, 0], -1.0), 1.0)
         W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0)
-    _evaluate_lanes(code, P, W, nb_)
+    _evaluate_lanes(code, P, W, nb_, lanes)
     _store(P, state, obs, active, i0, nb_, W, True)
 
 
@@ -220,19 +248,24 @@ def _clip(x, limit):
 
 
 @nb.njit(**_FAST_JIT)
-def _evaluate_lanes(code, P, W, nb_):
+def _evaluate_lanes(code, P, W, nb_, lanes):
     """:func:`_evaluate_body` for the block's group (a compiled function per group, called once per
     block: inlined into the step it would slow the integrator's loops)."""
-    if code == 0:
-        _evaluate_body(0, P, W, nb_)
+    if lanes:
+        if code == 0:
+            _evaluate_body(0, True, P, W, nb_)
+        else:
+            _evaluate_body(1, True, P, W, nb_)
+    elif code == 0:
+        _evaluate_body(0, False, P, W, nb_)
     else:
-        _evaluate_body(1, P, W, nb_)
+        _evaluate_body(1, False, P, W, nb_)
 
 
 @nb.njit(**_JIT, inline="always")
-def _evaluate_body(code, P, W, nb_):
+def _evaluate_body(code, lanes, P, W, nb_):
     """Observation, cost terms and flags of every lane: straight-line code (branches as selects),
-    vectorized across the lanes."""
+    vectorized across the lanes (``lanes``: each lane's speed row from its rows)."""
     L = P[P_XI_LIMIT]
     lim0, lim1 = P[P_POSE_LIMIT], P[P_POSE_LIMIT + 1]
     sr0, sr1, sr2 = P[P_SPEED_ROW], P[P_SPEED_ROW + 1], P[P_SPEED_ROW + 2]
@@ -268,7 +301,11 @@ def _evaluate_body(code, P, W, nb_):
             dx = g2 - W[(_GR + 2) * _B + j]
             dy = g5 - W[(_GR + 5) * _B + j]
             e1 = c00 * dx + c10 * dy
-        speed = sr0 * x0 + sr1 * x1 + sr2 * x2
+        if lanes:
+            q0, q1, q2 = W[_LS * _B + j], W[(_LS + 1) * _B + j], W[(_LS + 2) * _B + j]
+        else:
+            q0, q1, q2 = sr0, sr1, sr2
+        speed = q0 * x0 + q1 * x1 + q2 * x2
         d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
         transverse = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         # --- what the agent sees (clipped into the box); the reward is a function of it
@@ -276,7 +313,7 @@ def _evaluate_body(code, P, W, nb_):
         p0, p1 = _clip(e0, lim0), _clip(e1, lim1)
         target = W[_TG * _B + j]
         a0, a1 = W[_A * _B + j], W[(_A + 1) * _B + j]
-        speed_c = sr0 * y0 + sr1 * y1 + sr2 * y2
+        speed_c = q0 * y0 + q1 * y1 + q2 * y2
         d0, d1, d2 = y0 - speed_c * z0, y1 - speed_c * z1, y2 - speed_c * z2
         cost_speed = (speed_c - target) * (speed_c - target)
         cost_transverse = d0 * d0 + d1 * d1 + d2 * d2
@@ -309,11 +346,13 @@ def _evaluate_body(code, P, W, nb_):
 
 
 @nb.njit(**_FAST_JIT)
-def task_reset(code, P, state, obs):
+def task_reset(code, P, state, obs, M):
     """Evaluate every row of ``state``, freshly written (``g, xi, g_ref, target``; step 0):
-    observation and info (reward 0, no force). :meth:`releq_gym.envs.config.TaskConfig.reset_rows`
-    gathers the rows a reset concerns."""
+    observation and info (reward 0, no force); ``M`` the rows' model array (as in
+    :func:`task_step`). :meth:`releq_gym.envs.config.TaskConfig.reset_rows` gathers the rows a
+    reset concerns."""
     mask = np.ones(state.shape[0], dtype=np.bool_)
+    lanes = M.shape[0] > 0
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
@@ -326,5 +365,8 @@ def task_reset(code, P, state, obs):
             _load_task(state, i, W, j, 0.0)
             W[_A * _B + j] = 0.0
             W[(_A + 1) * _B + j] = 0.0
-        _evaluate_lanes(code, P, W, nb_)
+            if lanes:
+                for r in range(3):
+                    W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
+        _evaluate_lanes(code, P, W, nb_, lanes)
         _store(P, state, obs, mask, i0, nb_, W, False)

@@ -54,6 +54,12 @@ _TERMINATED = LAYOUT.col_terminated
 _TRUNCATED = LAYOUT.col_truncated
 _DIVERGED = LAYOUT.col_diverged
 _PENALTY = LAYOUT.col_penalty
+_EXT = LAYOUT.col_ext
+_M_I = LAYOUT.m_I
+_M_IINV = LAYOUT.m_Iinv
+_M_FORCES = LAYOUT.m_forces
+_M_SPEED_ROW = LAYOUT.m_speed_row
+_M_DIAGONAL = LAYOUT.m_diagonal
 _P_DT = LAYOUT.p_dt
 _P_MAX_FORCE = LAYOUT.p_max_force
 _P_SUBSTEPS = LAYOUT.p_substeps
@@ -78,7 +84,9 @@ _TG, _ST, _A = _GR + 12, _GR + 13, _GR + 14
 _Y, _P, _E = _GR + 19, _GR + 25, _GR + 30
 _SP, _TR, _RW, _C = _GR + 35, _GR + 36, _GR + 37, _GR + 38
 _DV, _TC, _PN, _FX = _GR + 42, _GR + 43, _GR + 44, _GR + 45
-_WIDTH = max(ROWS_SE3["WIDTH"], _GR + 46)
+# per-lane systems: I and I^-1 in the integrator's rows I, IINV, the speed row after them
+_LI, _LV, _LS = ROWS_SE3["I"], ROWS_SE3["IINV"], ROWS_SE3["LANES_WIDTH"]
+_WIDTH = max(_LS + 6, _GR + 46)
 _B = BLOCK
 
 
@@ -119,10 +127,11 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     return theta * a0, theta * a1, theta * a2
 
 
-def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1):
+def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1, model=None):
     """:func:`releq_gym.envs.task_kernels.task_step` for SE(3) (``action`` of shape ``(N, 5)``;
     ``code`` is accepted for the common signature and must be SE(3)'s)."""
-    args = (code, I, Iinv, P, state, action, obs, active)
+    M = np.zeros((0, LAYOUT.model_width)) if model is None else model
+    args = (code, I, Iinv, P, state, action, obs, active, M)
     return run_step(task_step_se3_serial, task_step_se3_parallel, args, state.shape[0], threads)
 
 
@@ -137,19 +146,19 @@ def _first_bad_action(action, active):
 
 
 @nb.njit(**_FAST_JIT)
-def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active):
+def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M):
     """:func:`task_step_se3` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
-        _step_block(I, Iinv, P, state, action, obs, active, i0, W)
+        _step_block(I, Iinv, P, state, action, obs, active, i0, W, M)
     return -1
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
-def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, threads):
+def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, threads):
     """:func:`task_step_se3` over ``threads`` threads (contiguous chunks of blocks)."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
@@ -158,7 +167,7 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, threads
     for chunk in nb.prange(threads):
         W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W)
+            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M)
     return -1
 
 
@@ -183,26 +192,38 @@ def _load_task(state, i, W, j, step):
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_block(I, Iinv, P, state, action, obs, active, i0, W):
+def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M):
     """One control step of the rows of block ``i0`` (see ``task_kernels._step_block``)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[_P_SUBSTEPS])
     mf = P[_P_MAX_FORCE]
+    lanes = M.shape[0] > 0
+    diagonal = True
     for j in range(nb_):
         i = i0 + j
         for r in range(6):
             f = 0.0
-            for k in range(5):
-                f += P[_P_FORCES + 5 * r + k] * (mf * min(max(action[i, k], -1.0), 1.0))
-            W[(_WF + r) * _B + j] = f
+            if lanes:
+                for k in range(5):
+                    f += M[i, _M_FORCES + 5 * r + k] * (mf * min(max(action[i, k], -1.0), 1.0))
+                W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
+            else:
+                for k in range(5):
+                    f += P[_P_FORCES + 5 * r + k] * (mf * min(max(action[i, k], -1.0), 1.0))
+            W[(_WF + r) * _B + j] = f + state[i, _EXT + r]
         _load_state(state, i, W, j)
-    integrate_block_se3(I, Iinv, W, nb_, P[_P_DT] / substeps, substeps)
+        if lanes:
+            for k in range(36):
+                W[(_LI + k) * _B + j] = M[i, _M_I + k]
+                W[(_LV + k) * _B + j] = M[i, _M_IINV + k]
+            diagonal = diagonal and M[i, _M_DIAGONAL] != 0.0
+    integrate_block_se3(I, Iinv, W, nb_, P[_P_DT] / substeps, substeps, lanes, diagonal)
     for j in range(nb_):
         i = i0 + j
         _load_task(state, i, W, j, state[i, _STEP] + 1.0)
         for k in range(5):
             W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
-    _evaluate_lanes(P, W, nb_)
+    _evaluate_lanes(P, W, nb_, lanes)
     _store(P, state, obs, active, i0, nb_, W, True)
 
 
@@ -276,7 +297,7 @@ def _relative_rotation(W, j):
 
 
 @nb.njit(**_FAST_JIT)
-def _evaluate_lanes(P, W, nb_):
+def _evaluate_lanes(P, W, nb_, lanes):
     """Observation, cost terms and flags of every lane (the pose error's rotation vector from the
     skew part, exact for angles up to pi/2; the other lanes' from :func:`_so3_log` in a scalar
     pass), vectorized across the lanes."""
@@ -302,7 +323,10 @@ def _evaluate_lanes(P, W, nb_):
             h = _relative_rotation(W, j)
             e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])
             W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = e0, e1, e2
-    _costs(P, W, nb_)
+    if lanes:
+        _costs_lanes(P, W, nb_)
+    else:
+        _costs(P, W, nb_)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -321,6 +345,17 @@ def _row5(W, row, j):
 def _costs(P, W, nb_):
     """The rest of the evaluation, from the pose error rows (vectorized across the lanes; the
     parameters are read once, before the loop, so that the loop touches ``W`` alone)."""
+    _costs_body(False, P, W, nb_)
+
+
+@nb.njit(**_FAST_JIT)
+def _costs_lanes(P, W, nb_):
+    """:func:`_costs` with each lane's speed row from its rows."""
+    _costs_body(True, P, W, nb_)
+
+
+@nb.njit(**_JIT, inline="always")
+def _costs_body(lanes, P, W, nb_):
     L = P[_P_XI_LIMIT]
     dt, max_steps = P[_P_DT], P[_P_MAX_STEPS]
     w0, w1, w2, w3 = P[_P_WEIGHTS], P[_P_WEIGHTS + 1], P[_P_WEIGHTS + 2], P[_P_WEIGHTS + 3]
@@ -332,13 +367,17 @@ def _costs(P, W, nb_):
     m3, m4 = P[_P_POSE_LIMIT + 3], P[_P_POSE_LIMIT + 4]
     for j in range(nb_):
         x0, x1, x2, x3, x4, x5 = _row6(W, _WX, j)
-        speed = s0 * x0 + s1 * x1 + s2 * x2 + s3 * x3 + s4 * x4 + s5 * x5
+        if lanes:
+            q0, q1, q2, q3, q4, q5 = _row6(W, _LS, j)
+        else:
+            q0, q1, q2, q3, q4, q5 = s0, s1, s2, s3, s4, s5
+        speed = q0 * x0 + q1 * x1 + q2 * x2 + q3 * x3 + q4 * x4 + q5 * x5
         d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
         d3, d4, d5 = x3 - speed * z3, x4 - speed * z4, x5 - speed * z5
         transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
         y0, y1, y2 = _clip(x0, L), _clip(x1, L), _clip(x2, L)
         y3, y4, y5 = _clip(x3, L), _clip(x4, L), _clip(x5, L)
-        speed_c = s0 * y0 + s1 * y1 + s2 * y2 + s3 * y3 + s4 * y4 + s5 * y5
+        speed_c = q0 * y0 + q1 * y1 + q2 * y2 + q3 * y3 + q4 * y4 + q5 * y5
         d0, d1, d2 = y0 - speed_c * z0, y1 - speed_c * z1, y2 - speed_c * z2
         d3, d4, d5 = y3 - speed_c * z3, y4 - speed_c * z4, y5 - speed_c * z5
         cost_transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
@@ -379,11 +418,12 @@ def _costs(P, W, nb_):
 
 
 @nb.njit(**_FAST_JIT)
-def task_reset_se3(code, P, state, obs):
+def task_reset_se3(code, P, state, obs, M):
     """Evaluate every row of ``state``, freshly written (``g, xi, g_ref, target``; step 0):
     observation and info (reward 0, no force). :meth:`releq_gym.envs.config.TaskConfig.reset_rows`
     gathers the rows a reset concerns."""
     mask = np.ones(state.shape[0], dtype=np.bool_)
+    lanes = M.shape[0] > 0
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
@@ -393,5 +433,8 @@ def task_reset_se3(code, P, state, obs):
             _load_task(state, i, W, j, 0.0)
             for k in range(5):
                 W[(_A + k) * _B + j] = 0.0
-        _evaluate_lanes(P, W, nb_)
+            if lanes:
+                for r in range(6):
+                    W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
+        _evaluate_lanes(P, W, nb_, lanes)
         _store(P, state, obs, mask, i0, nb_, W, False)

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..systems import UNDERWATER_INERTIA, UNDERWATER_MASSES, underwater_vehicle
@@ -159,6 +159,7 @@ class UnderwaterVehicleEnv(ReleqEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
+        randomize: Mapping[str, float] | None = None,
         max_episode_steps: int | None = None,
     ) -> None:
         super().__init__(
@@ -166,6 +167,9 @@ class UnderwaterVehicleEnv(ReleqEnv):
             render_mode=render_mode,
             max_episode_steps=max_episode_steps,
             parameters="inertia, masses",
+            physical={"inertia": inertia, "masses": masses},
+            builder=underwater_vehicle,
+            randomize=randomize,
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,
@@ -176,8 +180,6 @@ class UnderwaterVehicleEnv(ReleqEnv):
             reward_weights=reward_weights,
             xi_limit=xi_limit,
         )
-        self._physical = {"inertia": inertia, "masses": masses}
-        self._system_builder = underwater_vehicle
 
     def _make_renderer(self) -> VehicleRenderer:
         assert self.render_mode is not None  # a renderer is made only when rendering
@@ -215,6 +217,7 @@ class UnderwaterVehicleVectorEnv(ReleqVectorEnv):
         perturbation: float = 0.0,
         reward_weights: Any = None,
         xi_limit: float = DEFAULT_XI_LIMIT,
+        randomize: Mapping[str, float] | None = None,
     ) -> None:
         super().__init__(
             underwater_vehicle(inertia, masses),
@@ -224,6 +227,9 @@ class UnderwaterVehicleVectorEnv(ReleqVectorEnv):
             info=info,
             num_threads=num_threads,
             parameters="inertia, masses",
+            physical={"inertia": inertia, "masses": masses},
+            builder=underwater_vehicle,
+            randomize=randomize,
             steps_per_period=steps_per_period,
             substeps=substeps,
             duration=duration,

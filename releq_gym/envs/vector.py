@@ -25,12 +25,18 @@ Gymnasium 1.x vector API, as :class:`gymnasium.envs.classic_control.cartpole.Car
 * ``step`` before the first ``reset`` raises ``RuntimeError``; a ``reset`` with rejected
   ``options`` raises before seeding or drawing.
 
+* ``randomize={keyword: relative half-width}`` draws each sub-environment's physical parameters
+  at each of its resets from its own generator, as the single environment does
+  (:mod:`releq_gym.envs.randomize`); ``info["parameters"]`` holds one array per keyword.
+  :meth:`ReleqVectorEnv.set_external_force` holds an external body force per sub-environment.
+
 For the same seeds and actions every sub-environment reproduces the single environment exactly
 (same kernel, same random draws).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -40,11 +46,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..mechanics import MechanicalSystem
-from ..validation import positive_int
+from ..validation import finite_array, positive_int
 from .attributes import TaskAttributes
 from .config import TaskConfig
 from .info import LazyInfo, batched_info, row_infos
 from .layout import INFO_KEYS
+from .randomize import ParameterRandomizer, batched_parameters
 from .threads import AdaptiveThreads, resolve_threads
 
 #: The values of the ``info`` keyword.
@@ -73,6 +80,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         info: str = "lazy",
         num_threads: int | None = None,
         parameters: str = "the system's parameters",
+        physical: Mapping[str, Any] | None = None,
+        builder: Callable[..., MechanicalSystem] | None = None,
+        randomize: Mapping[str, float] | None = None,
         **task_kwargs: Any,
     ) -> None:
         # the task keywords (steps_per_period, duration, max_force, ...) are TaskConfig's,
@@ -110,7 +120,16 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self._actions = np.zeros((n, system.m))
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
-        self._info_keys = (*INFO_KEYS, *("_" + key for key in INFO_KEYS))
+        self._randomizer = ParameterRandomizer(
+            self._config, dict(physical or {}), builder, randomize, type(self).__name__
+        )
+        #: Every sub-environment's model row (none unless randomized) and drawn keywords.
+        self._model = self._randomizer.empty(n)
+        self._drawn: list[dict[str, Any]] = (
+            [{} for _ in range(n)] if self._randomizer.active else []
+        )
+        keys = (*INFO_KEYS, "parameters") if self._randomizer.active else INFO_KEYS
+        self._info_keys = (*keys, *("_" + key for key in keys))
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._was_reset = False
 
@@ -120,11 +139,37 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         """The per-sub-environment generators (as ``SyncVectorEnv``'s ``envs[i].np_random``)."""
         return list(self._rngs)
 
-    def controller_state(self) -> dict[str, np.ndarray]:
+    @property
+    def randomize(self) -> dict[str, float]:
+        """The ``randomize`` widths (empty: the nominal parameters every episode)."""
+        return dict(self._randomizer.widths)
+
+    @property
+    def external_force(self) -> np.ndarray:
+        """The external body force held on each sub-environment, ``(num_envs, n)`` (a copy)."""
+        lay = self._layout
+        return self._state[:, lay.col_ext : lay.col_ext + lay.n].copy()
+
+    def set_external_force(self, force: Any) -> None:
+        """Hold external body forces from the next step on, until set again (resets and
+        autoresets keep them): ``(n,)`` for every sub-environment or ``(num_envs, n)`` one each, in
+        the units and basis of :meth:`releq_gym.envs.ReleqEnv.set_external_force`.
+
+        Raises:
+            ValueError: Unless ``force`` is finite with one of the two shapes.
+        """
+        lay = self._layout
+        shape = (lay.n,) if np.ndim(force) == 1 else (self.num_envs, lay.n)
+        self._state[:, lay.col_ext : lay.col_ext + lay.n] = finite_array("force", force, shape)
+
+    def controller_state(self) -> dict[str, Any]:
         """The latest full state of every sub-environment as batched ``info`` arrays (copies)."""
         if not self._was_reset:
             raise RuntimeError("call reset() before controller_state()")
-        return batched_info(self._state, self._config.dt, self._layout)
+        info: dict[str, Any] = batched_info(self._state, self._config.dt, self._layout)
+        if self._randomizer.active:
+            info["parameters"] = batched_parameters(self._drawn)
+        return info
 
     def info_dicts(
         self, indices: list[int] | None = None, keys: Any = None
@@ -133,7 +178,16 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         single-environment dict each (``keys`` restricts the keys), built from the state directly."""
         if not self._was_reset:
             raise RuntimeError("call reset() before info_dicts()")
-        return row_infos(self._state, self._config.dt, indices, keys, self._layout)
+        wanted = None if keys is None else list(keys)
+        with_parameters = self._randomizer.active and (wanted is None or "parameters" in wanted)
+        if wanted is not None and self._randomizer.active:
+            wanted = [key for key in wanted if key != "parameters"]
+        dicts = row_infos(self._state, self._config.dt, indices, wanted, self._layout)
+        if with_parameters:
+            rows = range(self.num_envs) if indices is None else indices
+            for d, i in zip(dicts, rows, strict=True):
+                d["parameters"] = dict(self._drawn[i])
+        return dicts
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -178,12 +232,18 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         parsed = c.reset_options(options or None)  # raises before seeding or drawing
         if isinstance(seed, (int, np.integer)):
             super().reset(seed=int(seed))
+        randomizer = self._randomizer
         for i in np.flatnonzero(mask).tolist():
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-            c.sample_reset(self._rngs[i], parsed, self._state[i])
+            rng = self._rngs[i]
+            assert rng is not None
+            if randomizer.active:
+                self._drawn[i] = randomizer.draw(rng)
+                self._model[i] = randomizer.model_row(self._drawn[i])
+            c.sample_reset(rng, parsed, self._state[i])
         self.info_generation += 1
-        c.reset_rows(self._state, self._obs, mask)
+        c.reset_rows(self._state, self._obs, mask, self._model)
         self._autoreset[mask] = False
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
@@ -205,7 +265,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         bad = self.thread_policy.run(
             c.task_step_serial,
             c.task_step_parallel,
-            (c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active),
+            (c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active, self._model),
             self.num_envs,
             self.num_threads,
         )
@@ -216,8 +276,13 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         if resetting:
             rows = np.flatnonzero(auto).tolist()
             rngs = [self._rngs[i] for i in rows]
+            if self._randomizer.active:
+                # the same order of draws as a reset: the parameters, then the initial state
+                for i, rng in zip(rows, rngs, strict=True):
+                    self._drawn[i] = self._randomizer.draw(rng)
+                    self._model[i] = self._randomizer.model_row(self._drawn[i])
             c.sample_resets(rngs, c.default_options, self._state, rows)
-            c.reset_rows(self._state, self._obs, auto)
+            c.reset_rows(self._state, self._obs, auto, self._model)
         state = self._state
         lay = self._layout
         terminated = state[:, lay.col_terminated] != 0.0
@@ -257,6 +322,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         masks = mask.copy()
         for key in INFO_KEYS:
             info["_" + key] = masks
+        if self._randomizer.active:
+            info["parameters"] = batched_parameters(self._drawn)
+            info["_parameters"] = masks
         return info
 
     def close_extras(self, **kwargs: Any) -> None:

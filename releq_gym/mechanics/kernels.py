@@ -65,17 +65,23 @@ _SERIES_T2 = 1.0
 #: ``KS``/``JS`` (the RK sums of the stages' slopes), ``T2`` (theta's squared angle); ``WIDTH``
 #: rows in all.
 ROWS_3 = dict(G=0, X=9, F=12, E=15, TH=24, LA=27, L=30, KS=33, JS=36, T2=39, WIDTH=40)
+#: With per-lane systems (``lanes=True``), each lane's ``I`` and ``I^{-1}`` (row-major) are read
+#: from the rows ``I`` and ``IINV`` after the scratch (``LANES_WIDTH`` rows in all).
+ROWS_3.update(I=40, IINV=49, LANES_WIDTH=58)
 #: Row offsets of a block for SE(3): ``G`` (12: ``R`` row-major, then ``p``), ``X`` (6), ``F``
 #: (6), then the scratch rows of :data:`ROWS_3` at widths 12 (``E``: ``R`` and ``V(omega) v``)
 #: and 6.
 ROWS_SE3 = dict(G=0, X=12, F=18, E=24, TH=36, LA=42, L=48, KS=54, JS=60, T2=66, WIDTH=67)
+ROWS_SE3.update(I=67, IINV=103, LANES_WIDTH=139)
 # compile-time constants (numba freezes module globals)
 _R3_G, _R3_X, _R3_F, _R3_E, _R3_TH = (ROWS_3[k] for k in ("G", "X", "F", "E", "TH"))
 _R3_LA, _R3_L, _R3_KS, _R3_JS, _R3_T2 = (ROWS_3[k] for k in ("LA", "L", "KS", "JS", "T2"))
 _R3_WIDTH = ROWS_3["WIDTH"]
+_R3_I, _R3_IINV = ROWS_3["I"], ROWS_3["IINV"]
 _R6_G, _R6_X, _R6_F, _R6_E, _R6_TH = (ROWS_SE3[k] for k in ("G", "X", "F", "E", "TH"))
 _R6_LA, _R6_L, _R6_KS, _R6_JS, _R6_T2 = (ROWS_SE3[k] for k in ("LA", "L", "KS", "JS", "T2"))
 _R6_WIDTH = ROWS_SE3["WIDTH"]
+_R6_I, _R6_IINV = ROWS_SE3["I"], ROWS_SE3["IINV"]
 
 
 # ---------------------------------------------------------------------------- shared pieces
@@ -275,7 +281,21 @@ def _matvec3(M, v0, v1, v2):
 
 
 @nb.njit(**_JIT, inline="always")
-def _slopes3(code, Iinv, W, j):
+def _mat3(lanes, M, W, row, j, v0, v1, v2):
+    """``M v`` with the shared matrix ``M``, or (``lanes``, a literal) with lane ``j``'s matrix
+    in the rows ``row .. row + 8`` (the same products in the same order)."""
+    if lanes:
+        q = row * _B + j
+        return (
+            W[q] * v0 + W[q + _B] * v1 + W[q + 2 * _B] * v2,
+            W[q + 3 * _B] * v0 + W[q + 4 * _B] * v1 + W[q + 5 * _B] * v2,
+            W[q + 6 * _B] * v0 + W[q + 7 * _B] * v1 + W[q + 8 * _B] * v2,
+        )
+    return _matvec3(M, v0, v1, v2)
+
+
+@nb.njit(**_JIT, inline="always")
+def _slopes3(code, lanes, Iinv, W, j):
     """A stage's slopes in lane ``j``: with ``xi = I^-1 Ad*_{exp theta} lambda``,
     ``(dexp^{-1}_{-theta} xi, Ad*_{exp -theta} F u)`` (``dexp^{-1}`` to third order, as RKMK4
     needs)."""
@@ -283,7 +303,7 @@ def _slopes3(code, Iinv, W, j):
     m0, m1, m2 = _Ad_T3(
         code, E, W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j], W[(_R3_LA + 2) * _B + j]
     )
-    x0, x1, x2 = _matvec3(Iinv, m0, m1, m2)
+    x0, x1, x2 = _mat3(lanes, Iinv, W, _R3_IINV, j, m0, m1, m2)
     t0, t1, t2 = W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j]
     c0, c1, c2 = _bracket3(code, t0, t1, t2, x0, x1, x2)  # [theta, xi]
     d0, d1, d2 = _bracket3(code, t0, t1, t2, c0, c1, c2)  # [theta, [theta, xi]]
@@ -299,15 +319,15 @@ def _slopes3(code, Iinv, W, j):
 
 
 @nb.njit(**_JIT, inline="always")
-def _integrate_block(code, I, Iinv, W, nb_, h, substeps):
-    """The body of :func:`integrate_block` (``code`` a literal)."""
+def _integrate_block(code, lanes, I, Iinv, W, nb_, h, substeps):
+    """The body of :func:`integrate_block` (``code`` and ``lanes`` literals)."""
     hh = 0.5 * h
     w6 = h / 6.0
     for _ in range(substeps):
         for j in range(nb_):
             v0, v1, v2 = W[_R3_X * _B + j], W[(_R3_X + 1) * _B + j], W[(_R3_X + 2) * _B + j]
             f0, f1, f2 = W[_R3_F * _B + j], W[(_R3_F + 1) * _B + j], W[(_R3_F + 2) * _B + j]
-            L0, L1, L2 = _matvec3(I, v0, v1, v2)
+            L0, L1, L2 = _mat3(lanes, I, W, _R3_I, j, v0, v1, v2)
             W[_R3_L * _B + j], W[(_R3_L + 1) * _B + j], W[(_R3_L + 2) * _B + j] = L0, L1, L2
             # stage 1: theta = 0, so its slopes are (xi, F u)
             W[_R3_KS * _B + j], W[(_R3_KS + 1) * _B + j], W[(_R3_KS + 2) * _B + j] = v0, v1, v2
@@ -322,7 +342,7 @@ def _integrate_block(code, I, Iinv, W, nb_, h, substeps):
             a = hh if s == 0 else h
             weight = 2.0 if s < 2 else 1.0
             for j in range(nb_):
-                k0, k1, k2, j0, j1, j2 = _slopes3(code, Iinv, W, j)
+                k0, k1, k2, j0, j1, j2 = _slopes3(code, lanes, Iinv, W, j)
                 ks0 = W[_R3_KS * _B + j] + weight * k0
                 ks1 = W[(_R3_KS + 1) * _B + j] + weight * k1
                 ks2 = W[(_R3_KS + 2) * _B + j] + weight * k2
@@ -361,8 +381,8 @@ def _integrate_block(code, I, Iinv, W, nb_, h, substeps):
             m0, m1, m2 = _Ad_T3(
                 code, E, W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j], W[(_R3_LA + 2) * _B + j]
             )
-            W[_R3_X * _B + j], W[(_R3_X + 1) * _B + j], W[(_R3_X + 2) * _B + j] = _matvec3(
-                Iinv, m0, m1, m2
+            W[_R3_X * _B + j], W[(_R3_X + 1) * _B + j], W[(_R3_X + 2) * _B + j] = _mat3(
+                lanes, Iinv, W, _R3_IINV, j, m0, m1, m2
             )
             for r in range(3):
                 q = (_R3_G + 3 * r) * _B + j
@@ -380,16 +400,26 @@ def _integrate_block(code, I, Iinv, W, nb_, h, substeps):
 
 @nb.njit(**_JIT)
 def _integrate_so3(I, Iinv, W, nb_, h, substeps):
-    _integrate_block(0, I, Iinv, W, nb_, h, substeps)
+    _integrate_block(0, False, I, Iinv, W, nb_, h, substeps)
 
 
 @nb.njit(**_JIT)
 def _integrate_se2(I, Iinv, W, nb_, h, substeps):
-    _integrate_block(1, I, Iinv, W, nb_, h, substeps)
+    _integrate_block(1, False, I, Iinv, W, nb_, h, substeps)
 
 
 @nb.njit(**_JIT)
-def integrate_block(code, I, Iinv, W, nb_, h, substeps):
+def _integrate_so3_lanes(I, Iinv, W, nb_, h, substeps):
+    _integrate_block(0, True, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def _integrate_se2_lanes(I, Iinv, W, nb_, h, substeps):
+    _integrate_block(1, True, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def integrate_block(code, I, Iinv, W, nb_, h, substeps, lanes=False):
     """Advance lanes ``0 .. nb_ - 1`` of the block ``W`` (rows :data:`ROWS_3`) in place by
     ``substeps`` momentum-preserving RKMK4 steps of size ``h`` under the held force rows ``F``
     (``code`` 0: SO(3), 1: SE(2)).
@@ -401,8 +431,18 @@ def integrate_block(code, I, Iinv, W, nb_, h, substeps):
     and ``g = g exp theta`` (:func:`releq_gym.mechanics.integrator.rkmk4_step`). A compiled
     function per group (its closed forms folded in), called once per block: inlined into a larger
     kernel, LLVM vectorizes it less well (measured 2.5x slower).
+
+    ``lanes``: every lane has its own system, ``I`` and ``I^{-1}`` in the rows ``ROWS_3["I"]``
+    and ``ROWS_3["IINV"]`` (``W`` then has ``ROWS_3["LANES_WIDTH"]`` rows; the arguments ``I``,
+    ``Iinv`` are not read). Each lane computes the same products in the same order as with a
+    shared system of its values, so its numbers are the same bit for bit.
     """
-    if code == 0:
+    if lanes:
+        if code == 0:
+            _integrate_so3_lanes(I, Iinv, W, nb_, h, substeps)
+        else:
+            _integrate_se2_lanes(I, Iinv, W, nb_, h, substeps)
+    elif code == 0:
         _integrate_so3(I, Iinv, W, nb_, h, substeps)
     else:
         _integrate_se2(I, Iinv, W, nb_, h, substeps)
@@ -471,8 +511,34 @@ def _matvec6(M, x0, x1, x2, x3, x4, x5):
 
 
 @nb.njit(**_JIT, inline="always")
-def _mv6(diagonal, M, x0, x1, x2, x3, x4, x5):
-    """``M x``; with ``diagonal`` (a literal) only the diagonal's six products."""
+def _dot6(W, q, x0, x1, x2, x3, x4, x5):
+    """Row ``q`` of a lane's matrix times ``x`` (left to right, as :func:`_matvec6`)."""
+    return (
+        W[q] * x0 + W[q + _B] * x1 + W[q + 2 * _B] * x2
+        + W[q + 3 * _B] * x3 + W[q + 4 * _B] * x4 + W[q + 5 * _B] * x5
+    )  # fmt: skip
+
+
+@nb.njit(**_JIT, inline="always")
+def _mv6(diagonal, lanes, M, W, row, j, x0, x1, x2, x3, x4, x5):
+    """``M x``; with ``diagonal`` (a literal) only the diagonal's six products; with ``lanes`` (a
+    literal) lane ``j``'s matrix from the rows ``row .. row + 35`` (row-major; the same products in
+    the same order)."""
+    if lanes:
+        q = row * _B + j
+        if diagonal:
+            return (
+                W[q] * x0, W[q + 7 * _B] * x1, W[q + 14 * _B] * x2,
+                W[q + 21 * _B] * x3, W[q + 28 * _B] * x4, W[q + 35 * _B] * x5,
+            )  # fmt: skip
+        return (
+            _dot6(W, q, x0, x1, x2, x3, x4, x5),
+            _dot6(W, q + 6 * _B, x0, x1, x2, x3, x4, x5),
+            _dot6(W, q + 12 * _B, x0, x1, x2, x3, x4, x5),
+            _dot6(W, q + 18 * _B, x0, x1, x2, x3, x4, x5),
+            _dot6(W, q + 24 * _B, x0, x1, x2, x3, x4, x5),
+            _dot6(W, q + 30 * _B, x0, x1, x2, x3, x4, x5),
+        )
     if diagonal:
         return M[0, 0] * x0, M[1, 1] * x1, M[2, 2] * x2, M[3, 3] * x3, M[4, 4] * x4, M[5, 5] * x5
     return _matvec6(M, x0, x1, x2, x3, x4, x5)
@@ -532,12 +598,12 @@ def _E12(W, j):
 
 
 @nb.njit(**_JIT, inline="always")
-def _slopes_se3(diagonal, Iinv, W, j):
+def _slopes_se3(diagonal, lanes, Iinv, W, j):
     """:func:`_slopes3` on SE(3)."""
     E = _E12(W, j)
     l0, l1, l2, l3, l4, l5 = _vec6(W, _R6_LA, j)
     m0, m1, m2, m3, m4, m5 = _Ad_T_se3(E, l0, l1, l2, l3, l4, l5)
-    x0, x1, x2, x3, x4, x5 = _mv6(diagonal, Iinv, m0, m1, m2, m3, m4, m5)
+    x0, x1, x2, x3, x4, x5 = _mv6(diagonal, lanes, Iinv, W, _R6_IINV, j, m0, m1, m2, m3, m4, m5)
     t0, t1, t2, t3, t4, t5 = _vec6(W, _R6_TH, j)
     c0, c1, c2, c3, c4, c5 = _bracket_se3(t0, t1, t2, t3, t4, t5, x0, x1, x2, x3, x4, x5)
     d0, d1, d2, d3, d4, d5 = _bracket_se3(t0, t1, t2, t3, t4, t5, c0, c1, c2, c3, c4, c5)
@@ -552,12 +618,22 @@ def _slopes_se3(diagonal, Iinv, W, j):
 
 
 @nb.njit(**_JIT)
-def integrate_block_se3(I, Iinv, W, nb_, h, substeps):
+def integrate_block_se3(I, Iinv, W, nb_, h, substeps, lanes=False, lanes_diagonal=False):
     """:func:`integrate_block` on SE(3) (rows :data:`ROWS_SE3`; ``g = (R, p)``, ``p += R V v``).
 
     A diagonal inertia (the body frame on the principal axes, as the underwater vehicle's) takes a
     compiled variant whose products with ``I`` and ``I^{-1}`` are the diagonal's six (a fifth of
-    the arithmetic; the same numbers but for the sign of a zero and an infinite velocity's NaN)."""
+    the arithmetic; the same numbers but for the sign of a zero and an infinite velocity's NaN).
+
+    ``lanes``: every lane's ``I`` and ``I^{-1}`` from the rows ``ROWS_SE3["I"]`` and
+    ``ROWS_SE3["IINV"]`` (as :func:`integrate_block`), the diagonal variant when
+    ``lanes_diagonal`` (every lane's matrices diagonal)."""
+    if lanes:
+        if lanes_diagonal:
+            _integrate_se3_lanes_diagonal(I, Iinv, W, nb_, h, substeps)
+        else:
+            _integrate_se3_lanes_full(I, Iinv, W, nb_, h, substeps)
+        return
     diagonal = True
     for r in range(6):
         for c in range(6):
@@ -571,24 +647,34 @@ def integrate_block_se3(I, Iinv, W, nb_, h, substeps):
 
 @nb.njit(**_JIT)
 def _integrate_se3_diagonal(I, Iinv, W, nb_, h, substeps):
-    _integrate_se3(True, I, Iinv, W, nb_, h, substeps)
+    _integrate_se3(True, False, I, Iinv, W, nb_, h, substeps)
 
 
 @nb.njit(**_JIT)
 def _integrate_se3_full(I, Iinv, W, nb_, h, substeps):
-    _integrate_se3(False, I, Iinv, W, nb_, h, substeps)
+    _integrate_se3(False, False, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def _integrate_se3_lanes_diagonal(I, Iinv, W, nb_, h, substeps):
+    _integrate_se3(True, True, I, Iinv, W, nb_, h, substeps)
+
+
+@nb.njit(**_JIT)
+def _integrate_se3_lanes_full(I, Iinv, W, nb_, h, substeps):
+    _integrate_se3(False, True, I, Iinv, W, nb_, h, substeps)
 
 
 @nb.njit(**_JIT, inline="always")
-def _integrate_se3(diagonal, I, Iinv, W, nb_, h, substeps):
-    """The body of :func:`integrate_block_se3` (``diagonal`` a literal)."""
+def _integrate_se3(diagonal, lanes, I, Iinv, W, nb_, h, substeps):
+    """The body of :func:`integrate_block_se3` (``diagonal`` and ``lanes`` literals)."""
     hh = 0.5 * h
     w6 = h / 6.0
     for _ in range(substeps):
         for j in range(nb_):
             v0, v1, v2, v3, v4, v5 = _vec6(W, _R6_X, j)
             f0, f1, f2, f3, f4, f5 = _vec6(W, _R6_F, j)
-            L0, L1, L2, L3, L4, L5 = _mv6(diagonal, I, v0, v1, v2, v3, v4, v5)
+            L0, L1, L2, L3, L4, L5 = _mv6(diagonal, lanes, I, W, _R6_I, j, v0, v1, v2, v3, v4, v5)
             _set6(W, _R6_L, j, L0, L1, L2, L3, L4, L5)
             _set6(W, _R6_KS, j, v0, v1, v2, v3, v4, v5)
             _set6(W, _R6_JS, j, f0, f1, f2, f3, f4, f5)
@@ -604,7 +690,9 @@ def _integrate_se3(diagonal, I, Iinv, W, nb_, h, substeps):
             a = hh if s == 0 else h
             weight = 2.0 if s < 2 else 1.0
             for j in range(nb_):
-                k0, k1, k2, k3, k4, k5, j0, j1, j2, j3, j4, j5 = _slopes_se3(diagonal, Iinv, W, j)
+                k0, k1, k2, k3, k4, k5, j0, j1, j2, j3, j4, j5 = _slopes_se3(
+                    diagonal, lanes, Iinv, W, j
+                )
                 a0, a1, a2, a3, a4, a5 = _vec6(W, _R6_KS, j)
                 ks0, ks1, ks2 = a0 + weight * k0, a1 + weight * k1, a2 + weight * k2
                 ks3, ks4, ks5 = a3 + weight * k3, a4 + weight * k4, a5 + weight * k5
@@ -628,7 +716,9 @@ def _integrate_se3(diagonal, I, Iinv, W, nb_, h, substeps):
             E = _E12(W, j)
             l0, l1, l2, l3, l4, l5 = _vec6(W, _R6_LA, j)
             m0, m1, m2, m3, m4, m5 = _Ad_T_se3(E, l0, l1, l2, l3, l4, l5)
-            x0, x1, x2, x3, x4, x5 = _mv6(diagonal, Iinv, m0, m1, m2, m3, m4, m5)
+            x0, x1, x2, x3, x4, x5 = _mv6(
+                diagonal, lanes, Iinv, W, _R6_IINV, j, m0, m1, m2, m3, m4, m5
+            )
             _set6(W, _R6_X, j, x0, x1, x2, x3, x4, x5)
             for r in range(3):
                 q = (_R6_G + 3 * r) * _B + j

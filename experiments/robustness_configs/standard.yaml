@@ -7,14 +7,9 @@
 #   python -m experiments.robustness --config standard --out experiments/results/robustness \
 #       --jobs 1 --only-agents ppo_robust      # runs only that row's pending cells
 #
-# Cells per agent and id: 1 nominal + 6 kinds x 4 sizes + 3 control steps = 28. MPC runs 2 sizes
-# per kind (15 cells): at 8 steps per period every one of its solves fails and an episode costs
-# ~140 s (measured); elsewhere one full episode costs 24-40 s of one core.
-# Measured wall seconds per full episode on 2 idle cores: scripted 0.1, zero 0.05, PPO 0.9,
-# MPC 24 nominal / 31 at 32 steps per period / 40 at 16, so: MPC 2 x 15 x 2 x ~26 s ~ 26 min of
-# one core, PPO 2 x 28 x 10 x 0.9 s ~ 8 min, scripted and zero ~ 1 min: ~18 min on 2 idle cores
-# with --jobs 2. Measured on the 2-core machine shared with other jobs (load 7-10): 71 min for the
-# planar body and the satellite (experiments/results/robustness/README.md).
+# Cells per agent and id: 1 nominal + 7 kinds x 4 sizes + 3 control steps = 32, every agent on the
+# whole grid. Wall seconds per cell are recorded in each cell file ("seconds") and the totals in
+# experiments/results/robustness/run.json.
 #
 #   python -m experiments.robustness --config standard --out experiments/results/robustness --jobs 2
 name: standard
@@ -37,14 +32,6 @@ agents:
     kwargs: {epsilon: 0.1}
   - name: mpc
     episodes: 2
-    exclude:
-      observation_noise: [0.001, 0.03]
-      action_noise: [0.01, 0.3]
-      action_delay: [1, 4]
-      disturbance: [0.003, 0.1]
-      disturbance_walk: [0.01, 0.03]
-      steps_per_period: [8]
-      parameters: [0.05, 0.2]
   - name: ppo
     runs: experiments/results/standard/runs/ppo
   # Robust PPO: trained with randomized inertia (relative half-width 0.1) and observation noise

@@ -151,6 +151,13 @@ class SatelliteEnv(ReleqEnv):
     physical parameters from the next `reset` on (validated now; `system` stays the nominal one,
     `info["parameters"]` holds the simulated values).
 
+    Perturbations (off by default): `randomize={keyword: w}` draws the physical keywords of each
+    episode as `nominal (1 + w u)`, `u ~ U(-1, 1)` per component, from `np_random` at `reset`
+    (relative half-widths `0 <= w < 1`; `info["parameters"]` holds the drawn values, `system`
+    stays the nominal one; `releq_gym.envs.randomize`). `set_external_force(f)` holds an
+    external body force `f` (`n` numbers, the dual basis of `system`'s algebra; any direction,
+    matched or not) from the next step on, added to `F u` in the kernel.
+
     ## Rendering
 
     `render_mode="rgb_array"` returns a 400 x 400 RGB frame per call, `"human"` draws in a
@@ -212,9 +219,11 @@ class SatelliteVectorEnv(ReleqVectorEnv):
 
     The same task, keywords, limits and time limit as :class:`SatelliteEnv` (every sub-environment
     reproduces it bit for bit for the same seeds and actions) plus ``num_envs`` (at most
-    ``10**7``), ``info``
-    (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built) and ``num_threads``; Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched
-    ``info``) as documented in :mod:`releq_gym.envs.vector`. It does not render.
+    ``10**7``), ``info`` (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built)
+    and ``num_threads`` (``randomize`` draws per sub-environment, from its own generator);
+    Gymnasium 1.x vector semantics (next-step autoreset, ``reset_mask``, batched ``info``) as
+    documented in :mod:`releq_gym.envs.vector`. It does not
+    render.
     """
 
     def __init__(

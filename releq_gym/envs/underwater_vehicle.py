@@ -134,6 +134,13 @@ class UnderwaterVehicleEnv(ReleqEnv):
     (`system`, `dt`, `max_force`, ..., `observation_layout`, `physical_parameters`) and
     `set_parameters(inertia=..., masses=...)`.
 
+    Perturbations (off by default): `randomize={keyword: w}` draws the physical keywords of each
+    episode as `nominal (1 + w u)`, `u ~ U(-1, 1)` per component, from `np_random` at `reset`
+    (relative half-widths `0 <= w < 1`; `info["parameters"]` holds the drawn values, `system`
+    stays the nominal one; `releq_gym.envs.randomize`). `set_external_force(f)` holds an
+    external body force `f` (`n` numbers, the dual basis of `system`'s algebra; any direction,
+    matched or not) from the next step on, added to `F u` in the kernel.
+
     ## Rendering
 
     `"rgb_array"`: a 400 x 400 3-D view of the body axes at the body's position, the path of its
@@ -192,9 +199,10 @@ class UnderwaterVehicleVectorEnv(ReleqVectorEnv):
     vectorization_mode="vector_entry_point")``).
 
     The same task, keywords, limits and time limit as :class:`UnderwaterVehicleEnv` (every
-    sub-environment reproduces it bit for bit for the same seeds and actions) plus ``num_envs``, ``info``
-    (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built) and ``num_threads``;
-    Gymnasium 1.x vector semantics as documented in :mod:`releq_gym.envs.vector`. It does not
+    sub-environment reproduces it bit for bit for the same seeds and actions) plus ``num_envs``,
+    ``info`` (``"lazy"``, ``"full"`` or ``"none"``: when the batched ``info`` is built) and
+    ``num_threads`` (``randomize`` draws per sub-environment, from its own generator); Gymnasium
+    1.x vector semantics as documented in :mod:`releq_gym.envs.vector`. It does not
     render.
     """
 

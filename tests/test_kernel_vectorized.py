@@ -36,6 +36,10 @@ CASES = {
     "SO(3)": (kernels._integrate_so3, satellite(), kernels.ROWS_3),
     "SE(2)": (kernels._integrate_se2, planar_body(), kernels.ROWS_3),
     "SE(3)": (kernels.integrate_block_se3, underwater_vehicle(), kernels.ROWS_SE3),
+    # per-lane systems (randomize): I and I^-1 read from the block's rows
+    "SO(3) lanes": (kernels._integrate_so3_lanes, satellite(), kernels.ROWS_3),
+    "SE(2) lanes": (kernels._integrate_se2_lanes, planar_body(), kernels.ROWS_3),
+    "SE(3) lanes": (kernels._integrate_se3_lanes_diagonal, underwater_vehicle(), kernels.ROWS_SE3),
 }
 
 
@@ -43,7 +47,7 @@ CASES = {
 def test_block_integrator_is_vectorized(group):
     function, system, rows = CASES[group]
     fresh = nb.njit(fastmath=kernels.FAST, error_model="numpy")(function.py_func)
-    W = np.zeros(rows["WIDTH"] * kernels.BLOCK)
+    W = np.zeros(rows["LANES_WIDTH"] * kernels.BLOCK)
     fresh(system.inertia, system.inertia_inv, W, kernels.BLOCK, 0.05, 2)
     asm = "\n".join(fresh.inspect_asm().values())
     packed = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd)\b", asm))
@@ -61,21 +65,31 @@ def _task_cases():
     for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0"):
         config = gym.make(env_id).unwrapped._config
         W = np.zeros(task_kernels._WIDTH * kernels.BLOCK)
-        cases[env_id] = (task_kernels._evaluate_lanes, (config.code, config.params, W))
+        for lanes in (False, True):
+            cases[env_id, lanes] = (
+                task_kernels._evaluate_lanes,
+                (config.code, config.params, W, kernels.BLOCK, lanes),
+            )
     config = gym.make("ReleqUnderwaterVehicle-v0").unwrapped._config
     W = np.zeros(task_kernels_se3._WIDTH * kernels.BLOCK)
-    cases["ReleqUnderwaterVehicle-v0"] = (task_kernels_se3._costs, (config.params, W))
+    for lanes, function in (
+        (False, task_kernels_se3._costs),
+        (True, task_kernels_se3._costs_lanes),
+    ):
+        cases["ReleqUnderwaterVehicle-v0", lanes] = (function, (config.params, W, kernels.BLOCK))
     return cases
 
 
+@pytest.mark.parametrize("lanes", [False, True])
 @pytest.mark.parametrize(
     "env_id", ["ReleqPlanarBody-v0", "ReleqSatellite-v0", "ReleqUnderwaterVehicle-v0"]
 )
-def test_task_evaluation_is_vectorized(env_id):
-    """The lane-wise evaluation of the task (observation, costs, flags) is packed SIMD too."""
-    function, args = _task_cases()[env_id]
+def test_task_evaluation_is_vectorized(env_id, lanes):
+    """The lane-wise evaluation of the task (observation, costs, flags) is packed SIMD too, with
+    the shared system and with per-lane systems."""
+    function, args = _task_cases()[env_id, lanes]
     fresh = nb.njit(fastmath=kernels.FAST, error_model="numpy")(function.py_func)
-    fresh(*args, kernels.BLOCK)
+    fresh(*args)
     asm = "\n".join(fresh.inspect_asm().values())
     packed = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd|addpd|subpd)\b", asm))
     assert packed >= 60, packed

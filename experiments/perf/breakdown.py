@@ -73,9 +73,9 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
     def evaluation() -> None:
         for _ in range(blocks):
             if se3:
-                task_kernels_se3._evaluate_lanes(config.params, W, BLOCK)
+                task_kernels_se3._evaluate_lanes(config.params, W, BLOCK, False)
             else:
-                task_kernels._evaluate_lanes(config.code, config.params, W, BLOCK)
+                task_kernels._evaluate_lanes(config.code, config.params, W, BLOCK, False)
 
     parts: dict[str, Callable[[], Any]] = {
         "step": lambda: env.step(actions[next(counter) % 8]),
@@ -88,6 +88,7 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
             action64,
             native._obs,
             native._all,
+            config.no_model,
         ),  # fmt: skip
         "integrator": lambda: rkmk4_batch(
             config.code, config.I, config.Iinv, g, xi, force, config.dt, config.substeps

@@ -186,7 +186,9 @@ def flops_per_step(env_id: str) -> dict[str, int]:
     active = np.ones(1, dtype=bool)
     with _python_kernels():
         _COUNT.update(flops=0, transcendental=0)
-        config.task_step_serial.py_func(config.code, *arrays, state, action, obs, active)
+        config.task_step_serial.py_func(
+            config.code, *arrays, state, action, obs, active, config.no_model
+        )
         counts = dict(_COUNT)
     env.close()
     return counts

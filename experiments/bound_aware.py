@@ -65,9 +65,8 @@ AGENTS: list[tuple[str, dict[str, Any]]] = [
     ("fixed", {"mode": "fixed"}),
     ("fastest", {"mode": "fastest"}),
 ]
-#: The ids with MPC rows: MPC on the underwater vehicle (n = 6) takes longer than its control
-#: step's CPU budget (tests/test_mpc.py) and several minutes per episode here.
-MPC_IDS = ("ReleqPlanarBody-v0", "ReleqSatellite-v0")
+#: The ids with MPC rows (every registered id).
+MPC_IDS = tuple(releq_gym.env_ids())
 #: MPC's episodes (``--mpc``) run for the default duration (it reaches the target within it).
 MPC_DURATION = 64 * math.pi
 

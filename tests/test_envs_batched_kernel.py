@@ -112,14 +112,20 @@ def test_adaptive_policy_follows_the_faster_mode():
     assert fresh.counts == [0, 0]
 
 
+@pytest.mark.parametrize("perturbation", [0.05, 0.0])  # 0: the compiled autoreset path
 @pytest.mark.parametrize("env_id", IDS)
-def test_every_lane_of_a_block_equals_the_single_environment(env_id):
+def test_every_lane_of_a_block_equals_the_single_environment(env_id, perturbation):
     actions = _actions(env_id)
-    vec = _vec(env_id, num_threads=threads.max_threads())
+    kw = {**KW, "perturbation": perturbation}
+    vec = gym.make_vec(
+        env_id, num_envs=N, vectorization_mode="vector_entry_point",
+        num_threads=threads.max_threads(), **kw,
+    )  # fmt: skip
     vobs, _ = vec.reset(seed=50)
-    singles = {i: gym.make(env_id, **KW) for i in LANES}
+    singles = {i: gym.make(env_id, **kw) for i in LANES}
     sobs = {i: env.reset(seed=50 + i)[0] for i, env in singles.items()}
     done = dict.fromkeys(LANES, False)
+    ends = 0
     for i in LANES:
         np.testing.assert_array_equal(vobs[i], sobs[i])
     for a in actions:
@@ -133,6 +139,8 @@ def test_every_lane_of_a_block_equals_the_single_environment(env_id):
             done[i] = te or tr
             np.testing.assert_array_equal(vobs[i], o)
             assert (vrew[i], vterm[i], vtrunc[i]) == (r, te, tr)
+        ends += int(vterm.sum() + vtrunc.sum())
+    assert ends > BLOCK  # autoresets of rows in several blocks at once
 
 
 def test_serial_when_another_thread_is_inside_or_after_fork(monkeypatch):

@@ -73,9 +73,10 @@ def _single_runs(env_id, seed, actions, kw):
     return first, records
 
 
+@pytest.mark.parametrize("perturbation", [0.05, 0.0])
 @pytest.mark.parametrize("env_id", IDS)
-def test_batched_equals_single_with_randomized_parameters(env_id):
-    kw = {**KW, "randomize": _widths(env_id, 0.2)}
+def test_batched_equals_single_with_randomized_parameters(env_id, perturbation):
+    kw = {**KW, "perturbation": perturbation, "randomize": _widths(env_id, 0.2)}
     actions = _actions(env_id)
     first, single = _single_runs(env_id, 30, actions, kw)
     vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **kw)

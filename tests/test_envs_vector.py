@@ -49,12 +49,14 @@ def _single_next_step(env_id, seed, actions, kw):
     return np.array(obs0), records
 
 
+@pytest.mark.parametrize("perturbation", [0.05, 0.0])  # 0: the compiled autoreset path
 @pytest.mark.parametrize("env_id", IDS)
-def test_vector_equals_single_and_sync_across_autoresets(env_id):
+def test_vector_equals_single_and_sync_across_autoresets(env_id, perturbation):
+    kw = {**KW, "perturbation": perturbation}
     actions = _actions(1, m=M[env_id])
-    obs0, single = _single_next_step(env_id, 100, actions, KW)
-    vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **KW)
-    sync = gym.make_vec(env_id, num_envs=N, vectorization_mode="sync", **KW)
+    obs0, single = _single_next_step(env_id, 100, actions, kw)
+    vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **kw)
+    sync = gym.make_vec(env_id, num_envs=N, vectorization_mode="sync", **kw)
     assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     vo, vinfo = vec.reset(seed=100)
     so, sinfo = sync.reset(seed=100)

@@ -53,8 +53,9 @@ from ..validation import (
 )
 from .info import make_row_info
 from .layout import LAYOUT_3, TaskLayout, task_layout
-from .task_kernels import task_reset, task_step_parallel, task_step_serial
+from .task_kernels import task_autoreset, task_reset, task_step_parallel, task_step_serial
 from .task_kernels_se3 import (
+    task_autoreset_se3,
     task_reset_se3,
     task_step_se3_parallel,
     task_step_se3_serial,
@@ -192,6 +193,7 @@ class TaskConfig:
     task_step_serial: Any = field(init=False, repr=False)
     task_step_parallel: Any = field(init=False, repr=False)
     task_reset: Any = field(init=False, repr=False)
+    task_autoreset: Any = field(init=False, repr=False)
     row_info: Any = field(init=False, repr=False)
     identity_state: np.ndarray = field(init=False, repr=False)
     no_model: np.ndarray = field(init=False, repr=False)
@@ -233,10 +235,12 @@ class TaskConfig:
         lay = self.layout = LAYOUT_3 if s.n == 3 else task_layout(s.n, s.m, s.group.matrix_dim)
         if self.code == SE3_CODE:
             self.task_reset = task_reset_se3
+            self.task_autoreset = task_autoreset_se3
             self.task_step_serial = task_step_se3_serial
             self.task_step_parallel = task_step_se3_parallel
         else:
             self.task_reset = task_reset
+            self.task_autoreset = task_autoreset
             self.task_step_serial = task_step_serial
             self.task_step_parallel = task_step_parallel
         self.row_info = make_row_info(lay)
@@ -409,6 +413,33 @@ class TaskConfig:
         self.task_reset(self.code, self.params, sub, sub_obs, M[rows] if M.shape[0] else M)
         state[rows] = sub
         obs[rows] = sub_obs
+
+    def autoreset(
+        self,
+        rngs: list[np.random.Generator],
+        rows: np.ndarray,
+        state: np.ndarray,
+        obs: np.ndarray,
+        model: np.ndarray,
+    ) -> None:
+        """Reset ``state[rows[k]]`` from ``rngs[k]`` with the default options and evaluate them:
+        :meth:`sample_resets` then :meth:`reset_rows`, the same draws and numbers, in one
+        compiled call when no perturbation is drawn (the two uniforms of each row from its
+        generator, then ``task_autoreset``)."""
+        if self.perturbation != 0.0:
+            mask = np.zeros(state.shape[0], dtype=np.bool_)
+            mask[rows] = True
+            self.sample_resets(rngs, self.default_options, state, rows.tolist())
+            self.reset_rows(state, obs, mask, model)
+            return
+        u = np.empty((len(rngs), 2))
+        for k, rng in enumerate(rngs):
+            rng.random(out=u[k])
+        lo0, hi0 = self.default_options.initial_speed
+        lo1, hi1 = self.default_options.target_speed
+        M = self.no_model if model.shape[0] == 0 else model
+        ranges = np.array([lo0, hi0, lo1, hi1], dtype=float)
+        self.task_autoreset(self.code, self.params, state, obs, M, rows, u, ranges)
 
     def sample_resets(
         self,

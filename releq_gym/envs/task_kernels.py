@@ -61,7 +61,14 @@ from .layout import (
 )
 from .threads import run_step
 
-__all__ = ["no_model", "task_reset", "task_step", "task_step_parallel", "task_step_serial"]
+__all__ = [
+    "no_model",
+    "task_autoreset",
+    "task_reset",
+    "task_step",
+    "task_step_parallel",
+    "task_step_serial",
+]
 
 _JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 _FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
@@ -370,3 +377,36 @@ def task_reset(code, P, state, obs, M):
                     W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
         _evaluate_lanes(code, P, W, nb_, lanes)
         _store(P, state, obs, mask, i0, nb_, W, False)
+
+
+@nb.njit(**_FAST_JIT)
+def task_autoreset(code, P, state, obs, M, rows, u, ranges):
+    """Reset the rows ``rows`` onto the relative equilibrium and evaluate them, in place: row
+    ``rows[r]`` gets ``g = g_ref = I``, ``xi = s0 xi_re`` and the target ``s1`` with
+    ``s0 = lo0 + (hi0 - lo0) u[r, 0]``, ``s1 = lo1 + (hi1 - lo1) u[r, 1]`` (``ranges = (lo0, hi0,
+    lo1, hi1)``), the same numbers as :meth:`releq_gym.envs.config.TaskConfig.sample_reset`'s fast
+    path followed by :func:`task_reset`; the other columns (the external force) are kept."""
+    k = rows.shape[0]
+    sub = state[:k].copy()
+    sub_obs = obs[:k].copy()
+    lanes = M.shape[0] > 0
+    sub_model = M[:k].copy() if lanes else M
+    lo0, hi0, lo1, hi1 = ranges[0], ranges[1], ranges[2], ranges[3]
+    for r in range(k):
+        i = rows[r]
+        sub[r, :] = state[i, :]
+        if lanes:
+            sub_model[r, :] = M[i, :]
+        speed0 = lo0 + (hi0 - lo0) * u[r, 0]
+        for a in range(3):
+            for b in range(3):
+                one = 1.0 if a == b else 0.0
+                sub[r, 3 * a + b] = one
+                sub[r, COL_G_REF + 3 * a + b] = one
+            sub[r, COL_XI + a] = speed0 * P[P_XI_RE + a]
+        sub[r, COL_TARGET] = lo1 + (hi1 - lo1) * u[r, 1]
+    task_reset(code, P, sub, sub_obs, sub_model)
+    for r in range(k):
+        i = rows[r]
+        state[i, :] = sub[r, :]
+        obs[i, :] = sub_obs[r, :]

@@ -31,6 +31,7 @@ from .threads import run_step
 
 __all__ = [
     "LAYOUT",
+    "task_autoreset_se3",
     "task_reset_se3",
     "task_step_se3",
     "task_step_se3_parallel",
@@ -60,6 +61,7 @@ _M_IINV = LAYOUT.m_Iinv
 _M_FORCES = LAYOUT.m_forces
 _M_SPEED_ROW = LAYOUT.m_speed_row
 _M_DIAGONAL = LAYOUT.m_diagonal
+_P_XI_RE6 = LAYOUT.p_xi_re
 _P_DT = LAYOUT.p_dt
 _P_MAX_FORCE = LAYOUT.p_max_force
 _P_SUBSTEPS = LAYOUT.p_substeps
@@ -438,3 +440,33 @@ def task_reset_se3(code, P, state, obs, M):
                     W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
         _evaluate_lanes(P, W, nb_, lanes)
         _store(P, state, obs, mask, i0, nb_, W, False)
+
+
+@nb.njit(**_FAST_JIT)
+def task_autoreset_se3(code, P, state, obs, M, rows, u, ranges):
+    """:func:`releq_gym.envs.task_kernels.task_autoreset` for SE(3) (4x4 ``g``, 6-vector ``xi``)."""
+    k = rows.shape[0]
+    sub = state[:k].copy()
+    sub_obs = obs[:k].copy()
+    lanes = M.shape[0] > 0
+    sub_model = M[:k].copy() if lanes else M
+    lo0, hi0, lo1, hi1 = ranges[0], ranges[1], ranges[2], ranges[3]
+    for r in range(k):
+        i = rows[r]
+        sub[r, :] = state[i, :]
+        if lanes:
+            sub_model[r, :] = M[i, :]
+        speed0 = lo0 + (hi0 - lo0) * u[r, 0]
+        for a in range(4):
+            for b in range(4):
+                one = 1.0 if a == b else 0.0
+                sub[r, 4 * a + b] = one
+                sub[r, _G_REF + 4 * a + b] = one
+        for a in range(6):
+            sub[r, _XI + a] = speed0 * P[_P_XI_RE6 + a]
+        sub[r, _TARGET] = lo1 + (hi1 - lo1) * u[r, 1]
+    task_reset_se3(code, P, sub, sub_obs, sub_model)
+    for r in range(k):
+        i = rows[r]
+        state[i, :] = sub[r, :]
+        obs[i, :] = sub_obs[r, :]

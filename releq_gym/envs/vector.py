@@ -274,15 +274,14 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
             )
         if resetting:
-            rows = np.flatnonzero(auto).tolist()
-            rngs = [self._rngs[i] for i in rows]
+            rows = np.flatnonzero(auto)
+            rngs = [self._rngs[i] for i in rows.tolist()]
             if self._randomizer.active:
                 # the same order of draws as a reset: the parameters, then the initial state
-                for i, rng in zip(rows, rngs, strict=True):
+                for i, rng in zip(rows.tolist(), rngs, strict=True):
                     self._drawn[i] = self._randomizer.draw(rng)
                     self._model[i] = self._randomizer.model_row(self._drawn[i])
-            c.sample_resets(rngs, c.default_options, self._state, rows)
-            c.reset_rows(self._state, self._obs, auto, self._model)
+            c.autoreset(rngs, rows, self._state, self._obs, self._model)  # type: ignore[arg-type]
         state = self._state
         lay = self._layout
         terminated = state[:, lay.col_terminated] != 0.0

@@ -281,7 +281,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 for i, rng in zip(rows.tolist(), rngs, strict=True):
                     self._drawn[i] = self._randomizer.draw(rng)
                     self._model[i] = self._randomizer.model_row(self._drawn[i])
-            c.autoreset(rngs, rows, self._state, self._obs, self._model)  # type: ignore[arg-type]
+            c.autoreset(rngs, rows, self._state, self._obs, self._model)
         state = self._state
         lay = self._layout
         terminated = state[:, lay.col_terminated] != 0.0

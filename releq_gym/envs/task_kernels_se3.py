@@ -203,15 +203,21 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M):
     diagonal = True
     for j in range(nb_):
         i = i0 + j
+        u0 = mf * min(max(action[i, 0], -1.0), 1.0)
+        u1 = mf * min(max(action[i, 1], -1.0), 1.0)
+        u2 = mf * min(max(action[i, 2], -1.0), 1.0)
+        u3 = mf * min(max(action[i, 3], -1.0), 1.0)
+        u4 = mf * min(max(action[i, 4], -1.0), 1.0)
         for r in range(6):
-            f = 0.0
             if lanes:
-                for k in range(5):
-                    f += M[i, _M_FORCES + 5 * r + k] * (mf * min(max(action[i, k], -1.0), 1.0))
+                q = _M_FORCES + 5 * r
+                f = 0.0 + M[i, q] * u0 + M[i, q + 1] * u1 + M[i, q + 2] * u2
+                f = f + M[i, q + 3] * u3 + M[i, q + 4] * u4
                 W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
             else:
-                for k in range(5):
-                    f += P[_P_FORCES + 5 * r + k] * (mf * min(max(action[i, k], -1.0), 1.0))
+                q = _P_FORCES + 5 * r
+                f = 0.0 + P[q] * u0 + P[q + 1] * u1 + P[q + 2] * u2
+                f = f + P[q + 3] * u3 + P[q + 4] * u4
             W[(_WF + r) * _B + j] = f + state[i, _EXT + r]
         _load_state(state, i, W, j)
         if lanes:

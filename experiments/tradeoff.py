@@ -242,6 +242,10 @@ def ppo_points(
     rows = []
     for path in models:
         label = f"{path.parent.name}/{path.stem}"
+        if len(path.parents) > 4 and path.parents[3].name == "runs":
+            # <results>/<folder>/runs/ppo/<env>/seed_k/<stem>.zip: name the folder (standard,
+            # robust_ppo, ...), several folders can hold a seed_k of the same id
+            label = f"{path.parents[4].name}/{label}"
         try:
             m = _episode(
                 env_id,

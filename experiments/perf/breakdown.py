@@ -89,6 +89,7 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
             native._obs,
             native._all,
             config.no_model,
+            native._out,
         ),  # fmt: skip
         "integrator": lambda: rkmk4_batch(
             config.code, config.I, config.Iinv, g, xi, force, config.dt, config.substeps

@@ -96,6 +96,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
         self._col_terminated = lay.col_terminated
         self._col_truncated = lay.col_truncated
         self._active = np.ones(1, dtype=np.bool_)
+        self._out = np.zeros((3, 1))  # the kernel's reward and flags (read from the row here)
         self._info: dict[str, Any] | None = None
         self._done = False
         self._renderer: Any = None
@@ -241,6 +242,7 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
                 self._obs,
                 self._active,
                 self._model,
+                self._out,
             )
             >= 0
         ):

@@ -103,7 +103,7 @@ def no_model(width: int = MODEL_WIDTH) -> np.ndarray:
     return np.zeros((0, width))
 
 
-def task_step(code, I, Iinv, P, state, action, obs, active, threads=1, model=None):
+def task_step(code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None):
     """Advance every active row by one control step of ``action[i]`` (shape ``(N, 2)``).
 
     Returns -1, or the index of the first active row with a non-finite action (then nothing has
@@ -114,10 +114,12 @@ def task_step(code, I, Iinv, P, state, action, obs, active, threads=1, model=Non
     the shared ``I``, ``Iinv`` and ``P`` for all. The rows go through the compiled pass in
     blocks, split over ``threads`` threads when threads pay (:func:`releq_gym.envs.threads.run_step`,
     :func:`task_step_parallel`); a row's result does not depend on the thread count, its block or
-    its lane.
+    its lane. ``out`` (``(3, N)``, optional) receives each stepped row's reward, termination and
+    truncation flags (1.0 or 0.0), as contiguous rows the vector environment returns.
     """
     M = no_model() if model is None else model
-    args = (code, I, Iinv, P, state, action, obs, active, M)
+    O = np.zeros((3, state.shape[0])) if out is None else out
+    args = (code, I, Iinv, P, state, action, obs, active, M, O)
     return run_step(task_step_serial, task_step_parallel, args, state.shape[0], threads)
 
 
@@ -131,19 +133,19 @@ def _first_bad_action(action, active):
 
 
 @nb.njit(**_FAST_JIT)
-def task_step_serial(code, I, Iinv, P, state, action, obs, active, M):
+def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out):
     """:func:`task_step` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
-        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M)
+        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out)
     return -1
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
-def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, threads):
+def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, threads):
     """:func:`task_step` with the blocks split into ``threads`` contiguous chunks, one per thread
     (numba's ``prange``)."""
     bad = _first_bad_action(action, active)
@@ -153,12 +155,12 @@ def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, threads)
     for chunk in nb.prange(threads):
         W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M)
+            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M, out)
     return -1
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M):
+def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out):
     """One control step of rows ``i0 .. i0 + BLOCK - 1`` (fewer at the end)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[P_SUBSTEPS])
@@ -189,7 +191,7 @@ def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M):
         W[_A * _B + j] = min(max(action[i, 0], -1.0), 1.0)
         W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0)
     _evaluate_lanes(code, P, W, nb_, lanes)
-    _store(P, state, obs, active, i0, nb_, W, True)
+    _store(P, state, obs, active, i0, nb_, W, True, out)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -201,7 +203,7 @@ def _load_task(state, i, W, j, step):
 
 
 @nb.njit(**_JIT, inline="always")
-def _store(P, state, obs, active, i0, nb_, W, stepped):
+def _store(P, state, obs, active, i0, nb_, W, stepped, out):
     """Write lanes ``0 .. nb_ - 1`` back into the active rows ``i0 + j``: the integrated ``g`` and
     ``xi`` (``stepped``), the step count, force, the outputs, and the observation (its phase clock
     ``cos``/``sin`` of ``t/2`` computed once per distinct step count)."""
@@ -230,6 +232,10 @@ def _store(P, state, obs, active, i0, nb_, W, stepped):
         state[i, COL_COST_POSE] = W[(_C + 2) * _B + j]
         state[i, COL_COST_FORCE] = W[(_C + 3) * _B + j]
         state[i, COL_REWARD] = W[_RW * _B + j] if stepped else 0.0
+        if stepped:
+            out[0, i] = W[_RW * _B + j]
+            out[1, i] = W[_DV * _B + j]
+            out[2, i] = W[_TC * _B + j]
         state[i, COL_DIVERGED] = W[_DV * _B + j]
         state[i, COL_TERMINATED] = W[_DV * _B + j]
         state[i, COL_TRUNCATED] = W[_TC * _B + j]
@@ -360,6 +366,7 @@ def task_reset(code, P, state, obs, M):
     reset concerns."""
     mask = np.ones(state.shape[0], dtype=np.bool_)
     lanes = M.shape[0] > 0
+    no_out = np.empty((3, 0))
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
@@ -376,7 +383,7 @@ def task_reset(code, P, state, obs, M):
                 for r in range(3):
                     W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
         _evaluate_lanes(code, P, W, nb_, lanes)
-        _store(P, state, obs, mask, i0, nb_, W, False)
+        _store(P, state, obs, mask, i0, nb_, W, False, no_out)
 
 
 @nb.njit(**_FAST_JIT)

@@ -129,11 +129,12 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     return theta * a0, theta * a1, theta * a2
 
 
-def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1, model=None):
+def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None):
     """:func:`releq_gym.envs.task_kernels.task_step` for SE(3) (``action`` of shape ``(N, 5)``;
     ``code`` is accepted for the common signature and must be SE(3)'s)."""
     M = np.zeros((0, LAYOUT.model_width)) if model is None else model
-    args = (code, I, Iinv, P, state, action, obs, active, M)
+    O = np.zeros((3, state.shape[0])) if out is None else out
+    args = (code, I, Iinv, P, state, action, obs, active, M, O)
     return run_step(task_step_se3_serial, task_step_se3_parallel, args, state.shape[0], threads)
 
 
@@ -148,19 +149,19 @@ def _first_bad_action(action, active):
 
 
 @nb.njit(**_FAST_JIT)
-def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M):
+def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out):
     """:func:`task_step_se3` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
-        _step_block(I, Iinv, P, state, action, obs, active, i0, W, M)
+        _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out)
     return -1
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
-def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, threads):
+def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out, threads):
     """:func:`task_step_se3` over ``threads`` threads (contiguous chunks of blocks)."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
@@ -169,7 +170,7 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, thre
     for chunk in nb.prange(threads):
         W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M)
+            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out)
     return -1
 
 
@@ -194,7 +195,7 @@ def _load_task(state, i, W, j, step):
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M):
+def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out):
     """One control step of the rows of block ``i0`` (see ``task_kernels._step_block``)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[_P_SUBSTEPS])
@@ -232,11 +233,11 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M):
         for k in range(5):
             W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
     _evaluate_lanes(P, W, nb_, lanes)
-    _store(P, state, obs, active, i0, nb_, W, True)
+    _store(P, state, obs, active, i0, nb_, W, True, out)
 
 
 @nb.njit(**_JIT, inline="always")
-def _store(P, state, obs, active, i0, nb_, W, stepped):
+def _store(P, state, obs, active, i0, nb_, W, stepped, out):
     """Write lanes back into the active rows (see ``task_kernels._store``)."""
     mf = P[_P_MAX_FORCE]
     last = -1.0
@@ -262,6 +263,10 @@ def _store(P, state, obs, active, i0, nb_, W, stepped):
         for k in range(4):
             state[i, _COST + k] = W[(_C + k) * _B + j]
         state[i, _REWARD] = W[_RW * _B + j] if stepped else 0.0
+        if stepped:
+            out[0, i] = W[_RW * _B + j]
+            out[1, i] = W[_DV * _B + j]
+            out[2, i] = W[_TC * _B + j]
         state[i, _DIVERGED] = W[_DV * _B + j]
         state[i, _TERMINATED] = W[_DV * _B + j]
         state[i, _TRUNCATED] = W[_TC * _B + j]
@@ -432,6 +437,7 @@ def task_reset_se3(code, P, state, obs, M):
     gathers the rows a reset concerns."""
     mask = np.ones(state.shape[0], dtype=np.bool_)
     lanes = M.shape[0] > 0
+    no_out = np.empty((3, 0))
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
@@ -445,7 +451,7 @@ def task_reset_se3(code, P, state, obs, M):
                 for r in range(6):
                     W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
         _evaluate_lanes(P, W, nb_, lanes)
-        _store(P, state, obs, mask, i0, nb_, W, False)
+        _store(P, state, obs, mask, i0, nb_, W, False, no_out)
 
 
 @nb.njit(**_FAST_JIT)

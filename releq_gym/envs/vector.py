@@ -119,6 +119,8 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self._obs = np.zeros((n, lay.obs_dim), dtype=np.float32)
         self._actions = np.zeros((n, system.m))
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        #: The last step's rewards, terminations and truncations (1.0 / 0.0), written by the kernel.
+        self._out = np.zeros((3, n))
         self._all = np.ones(n, dtype=np.bool_)
         self._randomizer = ParameterRandomizer(
             self._config, dict(physical or {}), builder, randomize, type(self).__name__
@@ -265,7 +267,18 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         bad = self.thread_policy.run(
             c.task_step_serial,
             c.task_step_parallel,
-            (c.code, c.I, c.Iinv, c.params, self._state, buffer, self._obs, active, self._model),
+            (
+                c.code,
+                c.I,
+                c.Iinv,
+                c.params,
+                self._state,
+                buffer,
+                self._obs,
+                active,
+                self._model,
+                self._out,
+            ),
             self.num_envs,
             self.num_threads,
         )
@@ -282,11 +295,11 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                     self._drawn[i] = self._randomizer.draw(rng)
                     self._model[i] = self._randomizer.model_row(self._drawn[i])
             c.autoreset(rngs, rows, self._state, self._obs, self._model)
-        state = self._state
-        lay = self._layout
-        terminated = state[:, lay.col_terminated] != 0.0
-        truncated = state[:, lay.col_truncated] != 0.0
-        rewards = state[:, lay.col_reward].copy()
+            self._out[:, rows] = 0.0  # a reset call: reward 0, both flags False
+        out = self._out
+        terminated = out[1] != 0.0
+        truncated = out[2] != 0.0
+        rewards = out[0].copy()
         np.logical_or(terminated, truncated, out=self._autoreset)
         return (
             self._obs.copy(),

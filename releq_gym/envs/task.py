@@ -13,9 +13,11 @@ same numbers bit for bit.
 Modules, one topic each (this module documents the task and re-exports their names):
 
 * :mod:`releq_gym.envs.layout` -- the state row, parameter vector, observation and ``info`` layout;
-* :mod:`releq_gym.envs.task_kernels` -- the compiled kernels ``task_step`` and ``task_reset``
-  (``n = 3``: SE(2), SO(3)); :mod:`releq_gym.envs.task_kernels_se3` -- their SE(3) twins
-  (``n = 6``, ``m = 5``); :class:`TaskConfig` picks the pair by ``group.kernel_code``;
+* :mod:`releq_gym.envs.task_kernels` -- the compiled kernels ``task_step``, ``task_reset`` and
+  ``task_autoreset`` (``n = 3``: SE(2), SO(3)); :mod:`releq_gym.envs.task_kernels_se3` -- their
+  SE(3) twins (``n = 6``, ``m = 5``); :class:`TaskConfig` picks them by ``group.kernel_code``;
+* :mod:`releq_gym.envs.randomize` -- per-episode physical parameters (``randomize``) as model
+  rows the kernels read;
 * :mod:`releq_gym.envs.config` -- :class:`TaskConfig`: defaults, validation, limits, reset draws;
 * :mod:`releq_gym.envs.info` -- the ``info`` dicts (single, batched, per sub-environment, lazy);
 * :mod:`releq_gym.envs.threads` -- how many threads a batched step uses;

@@ -108,6 +108,10 @@ def test_quick_run_end_to_end(tmp_path):
         assert row["rows_ns"] + row["integrator_ns"] + row["evaluation_ns"] == pytest.approx(
             row["kernel_ns"]
         )
+        assert row["autoreset_ns"] >= 0
+        assert row["python_ns"] + row["kernel_ns"] + row["autoreset_ns"] == pytest.approx(
+            row["step_ns"]
+        )
     assert "Machine:" in markdown
 
 

@@ -1,16 +1,21 @@
-"""Where a batched step's time goes: integrator, task evaluation, row traffic, Python.
+"""Where a batched step's time goes: integrator, task evaluation, row traffic, autoresets, Python.
 
-For each id at ``N`` sub-environments on one thread, the medians of interleaved repeats of:
+For each id at ``N`` sub-environments on one thread (random actions, autoresets included):
 
-* ``step``: ``envs.step(actions)`` (random actions, autoresets included);
-* ``kernel``: the compiled task step alone on the same state (``task_step_serial``);
-* ``integrator``: :func:`releq_gym.mechanics.kernels.rkmk4_batch` over the same ``N`` systems;
-* ``evaluation``: the lane-wise task evaluation of ``N / BLOCK`` blocks.
+* ``step``: ``envs.step(actions)``, the median over repeats of ``calls`` steps;
+* ``kernel`` and ``autoreset``: the time spent inside the compiled task step
+  (``TaskConfig.task_step_serial``) and inside ``TaskConfig.autoreset`` (the per-row draws and
+  the compiled reset of the rows that ended) during those same steps, timed around each call;
+* ``integrator``: the block integrator (:func:`releq_gym.mechanics.kernels.integrate_block`,
+  ``integrate_block_se3``) once on each of ``N / BLOCK`` blocks loaded with the live state's
+  velocities and one action's force, from compiled code as the kernel calls it (no Python
+  dispatch per block), the blocks restored before each repeat so that no system drifts;
+* ``evaluation``: the lane-wise task evaluation of ``N / BLOCK`` blocks, likewise.
 
-``rows`` = kernel - integrator - evaluation is the loading and storing of the state rows (the
-array-of-structs state read into and written back from the blocks, memory traffic) and the phase
-clock; ``python`` = step - kernel is the Python side of ``step`` (action copy, autoresets, the
-returned arrays).
+``rows`` = kernel - integrator - evaluation is the task's own loads and stores (``g_ref``,
+target, actions in; the outputs and the observation out) and the phase clock; ``python`` =
+step - kernel - autoreset is the Python side of ``step`` (the action copy, the thread policy,
+the returned arrays, ``info``).
 """
 
 from __future__ import annotations
@@ -20,20 +25,65 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numba as nb
 import numpy as np
+
+from releq_gym.envs import task_kernels, task_kernels_se3
+from releq_gym.mechanics.kernels import BLOCK, integrate_block, integrate_block_se3
 
 __all__ = ["breakdown"]
 
 
-def _median_ns(function: Callable[[], Any], per: int, repeats: int, calls: int) -> float:
+@nb.njit(cache=True)
+def _integrate_blocks(code, se3, I, Iinv, blocks, h, substeps):  # noqa: ANN001, ANN202
+    for b in range(blocks.shape[0]):
+        if se3:
+            integrate_block_se3(I, Iinv, blocks[b], BLOCK, h, substeps)
+        else:
+            integrate_block(code, I, Iinv, blocks[b], BLOCK, h, substeps)
+
+
+@nb.njit(cache=True)
+def _evaluate_blocks(code, se3, P, blocks):  # noqa: ANN001, ANN202
+    for b in range(blocks.shape[0]):
+        if se3:
+            task_kernels_se3._evaluate_lanes(P, blocks[b], BLOCK, False)
+        else:
+            task_kernels._evaluate_lanes(code, P, blocks[b], BLOCK, False)
+
+
+def _median_ns(
+    function: Callable[[], Any],
+    per: int,
+    repeats: int,
+    calls: int,
+    restart: Callable[[], Any] | None = None,
+) -> float:
     function()
     samples = []
     for _ in range(repeats):
+        if restart is not None:
+            restart()
         start = time.perf_counter()
         for _ in range(calls):
             function()
         samples.append((time.perf_counter() - start) / calls / per * 1e9)
     return float(statistics.median(samples))
+
+
+class _Timed:
+    """Wraps a callable and adds up the wall time of its calls."""
+
+    def __init__(self, function: Callable[..., Any]) -> None:
+        self.function = function
+        self.seconds = 0.0
+
+    def __call__(self, *args: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return self.function(*args)
+        finally:
+            self.seconds += time.perf_counter() - start
 
 
 def breakdown(
@@ -46,8 +96,7 @@ def breakdown(
 def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]:
     import gymnasium as gym
 
-    from releq_gym.envs import task_kernels, task_kernels_se3
-    from releq_gym.mechanics.kernels import BLOCK, SE3_CODE, rkmk4_batch
+    from releq_gym.mechanics.kernels import ROWS_3, ROWS_SE3, SE3_CODE
 
     env = gym.make_vec(
         env_id, num_envs=num_envs, vectorization_mode=None, num_threads=1, info="none"
@@ -61,47 +110,67 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
         env.step(action)
     k = system.group.matrix_dim
     state = native._state
-    g = state[:, : k * k].reshape(num_envs, k, k).copy()
-    xi = state[:, k * k : k * k + system.n].copy()
+    xi_all = state[:, k * k : k * k + system.n]
     action64 = np.asarray(actions[0], dtype=float)
-    force = action64 * config.max_force @ system.forces.T
+    force = action64[0] * config.max_force @ system.forces.T
     blocks = -(-num_envs // BLOCK)
     se3 = config.code == SE3_CODE
-    W = np.zeros((task_kernels_se3._WIDTH if se3 else task_kernels._WIDTH) * BLOCK)
-    counter = iter(range(10**9))
+    rows = ROWS_SE3 if se3 else ROWS_3
+    block0 = np.zeros(rows["LANES_WIDTH"] * BLOCK)
+    for r in (0, 4, 8):  # g = identity (R row-major first in both layouts)
+        block0[(rows["G"] + r) * BLOCK : (rows["G"] + r + 1) * BLOCK] = 1.0
+    for r in range(system.n):
+        block0[(rows["F"] + r) * BLOCK : (rows["F"] + r + 1) * BLOCK] = force[r]
+    stack0 = np.tile(block0, (blocks, 1))
+    for b in range(blocks):  # each block: the velocities of its own rows
+        xi = xi_all[b * BLOCK : (b + 1) * BLOCK]
+        for r in range(system.n):
+            stack0[b, (rows["X"] + r) * BLOCK : (rows["X"] + r) * BLOCK + xi.shape[0]] = xi[:, r]
+    stack = stack0.copy()
+    h = config.dt / config.substeps
+    width = (task_kernels_se3._WIDTH if se3 else task_kernels._WIDTH) * BLOCK
+    evaluation_blocks = np.zeros((blocks, width))
+
+    def integrator() -> None:
+        _integrate_blocks(config.code, se3, config.I, config.Iinv, stack, h, config.substeps)
 
     def evaluation() -> None:
-        for _ in range(blocks):
-            if se3:
-                task_kernels_se3._evaluate_lanes(config.params, W, BLOCK, False)
-            else:
-                task_kernels._evaluate_lanes(config.code, config.params, W, BLOCK, False)
+        _evaluate_blocks(config.code, se3, config.params, evaluation_blocks)
 
-    parts: dict[str, Callable[[], Any]] = {
-        "step": lambda: env.step(actions[next(counter) % 8]),
-        "kernel": lambda: config.task_step_serial(
-            config.code,
-            config.I,
-            config.Iinv,
-            config.params,
-            state,
-            action64,
-            native._obs,
-            native._all,
-            config.no_model,
-            native._out,
-        ),  # fmt: skip
-        "integrator": lambda: rkmk4_batch(
-            config.code, config.I, config.Iinv, g, xi, force, config.dt, config.substeps
-        ),
-        "evaluation": evaluation,
+    def restart() -> None:
+        np.copyto(stack, stack0)
+
+    # the step, with the kernel's and the autoresets' shares timed inside the same calls
+    kernel, autoreset = _Timed(config.task_step_serial), _Timed(config.autoreset)
+    config.task_step_serial, config.autoreset = kernel, autoreset
+    try:
+        step_samples, kernel_samples, reset_samples = [], [], []
+        env.step(actions[0])
+        index = 0
+        for _ in range(repeats):
+            kernel.seconds = autoreset.seconds = 0.0
+            start = time.perf_counter()
+            for _ in range(calls):
+                env.step(actions[index % 8])
+                index += 1
+            scale = 1e9 / calls / num_envs
+            step_samples.append((time.perf_counter() - start) * scale)
+            kernel_samples.append(kernel.seconds * scale)
+            reset_samples.append(autoreset.seconds * scale)
+    finally:
+        config.task_step_serial, config.autoreset = kernel.function, autoreset.function
+    ns = {
+        "step": float(statistics.median(step_samples)),
+        "kernel": float(statistics.median(kernel_samples)),
+        "autoreset": float(statistics.median(reset_samples)),
+        "integrator": _median_ns(integrator, num_envs, 3 * repeats, 1, restart),
+        "evaluation": _median_ns(evaluation, num_envs, repeats, calls),
     }
-    ns = {name: _median_ns(f, num_envs, repeats, calls) for name, f in parts.items()}
     env.close()
     return {
         "env_id": env_id,
         "num_envs": num_envs,
         **{f"{name}_ns": value for name, value in ns.items()},
         "rows_ns": ns["kernel"] - ns["integrator"] - ns["evaluation"],
-        "python_ns": ns["step"] - ns["kernel"],
+        "python_ns": ns["step"] - ns["kernel"] - ns["autoreset"],
     }

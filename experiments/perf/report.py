@@ -135,7 +135,17 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
         (
             "(b') Where a batched step's time goes (one thread, ns per env-step; "
             "experiments.perf.breakdown)",
-            ["env", "N", "step", "kernel", "integrator", "evaluation", "rows", "Python"],
+            [
+                "env",
+                "N",
+                "step",
+                "kernel",
+                "integrator",
+                "evaluation",
+                "rows",
+                "autoreset",
+                "Python",
+            ],
             [
                 [
                     r["env_id"],
@@ -148,6 +158,7 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
                             "integrator_ns",
                             "evaluation_ns",
                             "rows_ns",
+                            "autoreset_ns",
                             "python_ns",
                         )
                     ),  # fmt: skip

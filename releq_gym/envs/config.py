@@ -53,7 +53,13 @@ from ..validation import (
 )
 from .info import make_row_info
 from .layout import LAYOUT_3, TaskLayout, task_layout
-from .task_kernels import task_autoreset, task_reset, task_step_parallel, task_step_serial
+from .task_kernels import (
+    phase_table,
+    task_autoreset,
+    task_reset,
+    task_step_parallel,
+    task_step_serial,
+)
 from .task_kernels_se3 import (
     task_autoreset_se3,
     task_reset_se3,
@@ -94,6 +100,9 @@ MAX_EPISODE_STEPS = 10**7
 MAX_EPISODE_SUBSTEPS = 10**8
 MAX_SUBSTEP_ANGLE = 1.0
 MAX_CONDITION = 1e12
+#: Episodes of fewer steps carry a table of the phase clock (cos, sin of t/2 per step count) in
+#: the kernels' parameters, looked up instead of computed per row.
+PHASE_TABLE_STEPS = 1 << 16
 RESET_OPTIONS = ("initial_speed", "target_speed", "g", "xi")
 
 
@@ -197,6 +206,7 @@ class TaskConfig:
     row_info: Any = field(init=False, repr=False)
     identity_state: np.ndarray = field(init=False, repr=False)
     no_model: np.ndarray = field(init=False, repr=False)
+    reset_ranges: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         s = self.system
@@ -246,7 +256,11 @@ class TaskConfig:
         self.row_info = make_row_info(lay)
         self.no_model = np.zeros((0, lay.model_width))
         n, m = s.n, s.m
-        P = np.zeros(lay.param_width)
+        # the fixed part, then the phase clock (cos, sin of t/2) for every step count of an
+        # episode of fewer than PHASE_TABLE_STEPS steps (the kernels compute it otherwise)
+        table = self.time_limit + 1 if self.time_limit < PHASE_TABLE_STEPS else 0
+        P = np.zeros(lay.param_width + 2 * table)
+        P[lay.p_phase_n] = table
         P[lay.p_dt] = self.dt
         P[lay.p_max_force] = self.max_force
         P[lay.p_substeps] = self.substeps
@@ -259,8 +273,11 @@ class TaskConfig:
         P[lay.p_speed_row : lay.p_speed_row + n] = np.linalg.inv(s.basis)[-1]
         P[lay.p_xi_re : lay.p_xi_re + n] = s.xi_re
         P[lay.p_forces : lay.p_forces + n * m] = np.asarray(s.forces, dtype=float).ravel()
+        phase_table(P, lay.param_width, table, self.dt)
         self.params = P
         self.default_options = ResetOptions(self.initial_speed, self.target_speed)
+        #: ``(lo0, hi0, lo1, hi1)``: the default initial and target speed ranges, for the kernels.
+        self.reset_ranges = np.array([*self.initial_speed, *self.target_speed], dtype=float)
         k = s.group.matrix_dim
         self.identity_state = np.concatenate(
             [np.eye(k).ravel(), np.zeros(n), np.eye(k).ravel()]
@@ -421,25 +438,25 @@ class TaskConfig:
         state: np.ndarray,
         obs: np.ndarray,
         model: np.ndarray,
+        out: np.ndarray,
     ) -> None:
         """Reset ``state[rows[k]]`` from ``rngs[k]`` with the default options and evaluate them:
         :meth:`sample_resets` then :meth:`reset_rows`, the same draws and numbers, in one
         compiled call when no perturbation is drawn (the two uniforms of each row from its
-        generator, then ``task_autoreset``)."""
+        generator, then ``task_autoreset``); the rows' columns of ``out`` (the step's rewards and
+        flags) become 0."""
         if self.perturbation != 0.0:
             mask = np.zeros(state.shape[0], dtype=np.bool_)
             mask[rows] = True
             self.sample_resets(rngs, self.default_options, state, rows.tolist())
             self.reset_rows(state, obs, mask, model)
+            out[:, rows] = 0.0
             return
         u = np.empty((len(rngs), 2))
         for k, rng in enumerate(rngs):
             rng.random(out=u[k])
-        lo0, hi0 = self.default_options.initial_speed
-        lo1, hi1 = self.default_options.target_speed
         M = self.no_model if model.shape[0] == 0 else model
-        ranges = np.array([lo0, hi0, lo1, hi1], dtype=float)
-        self.task_autoreset(self.code, self.params, state, obs, M, rows, u, ranges)
+        self.task_autoreset(self.code, self.params, state, obs, M, rows, u, self.reset_ranges, out)
 
     def sample_resets(
         self,

@@ -52,17 +52,21 @@ from .layout import (
     P_FORCES,
     P_MAX_FORCE,
     P_MAX_STEPS,
+    P_PHASE_N,
     P_POSE_LIMIT,
     P_SPEED_ROW,
     P_SUBSTEPS,
     P_WEIGHTS,
     P_XI_LIMIT,
     P_XI_RE,
+    PARAM_WIDTH,
 )
 from .threads import run_step
 
 __all__ = [
     "no_model",
+    "phase_clock",
+    "phase_table",
     "task_autoreset",
     "task_reset",
     "task_step",
@@ -241,8 +245,7 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
         state[i, COL_TRUNCATED] = W[_TC * _B + j]
         state[i, COL_PENALTY] = W[_PN * _B + j]
         if step != last:
-            half_t = 0.5 * step * P[P_DT]
-            phase_c, phase_s = math.cos(half_t), math.sin(half_t)
+            phase_c, phase_s = phase_clock(P, P_PHASE_N, PARAM_WIDTH, step, P[P_DT])
             last = step
         obs[i, 0] = W[_Y * _B + j]
         obs[i, 1] = W[(_Y + 1) * _B + j]
@@ -251,6 +254,27 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
         obs[i, 4], obs[i, 5] = phase_c, phase_s
         obs[i, 6] = W[_P * _B + j]
         obs[i, 7] = W[(_P + 1) * _B + j]
+
+
+@nb.njit(**_JIT)
+def phase_table(P, at, count, dt):
+    """Write ``cos, sin`` of ``t/2 = 0.5 k dt`` for ``k = 0 .. count - 1`` into ``P[at:]`` (pairs),
+    the same numbers :func:`phase_clock` computes without the table."""
+    for k in range(count):
+        half_t = 0.5 * float(k) * dt
+        P[at + 2 * k] = math.cos(half_t)
+        P[at + 2 * k + 1] = math.sin(half_t)
+
+
+@nb.njit(**_JIT, inline="always")
+def phase_clock(P, n_at, at, step, dt):
+    """``(cos, sin)`` of ``t/2`` at the step count ``step``: from the table in ``P`` when it has
+    that entry (``P[n_at]`` entries from ``P[at]``), else computed."""
+    if step < P[n_at]:
+        k = at + 2 * int(step)
+        return P[k], P[k + 1]
+    half_t = 0.5 * step * dt
+    return math.cos(half_t), math.sin(half_t)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -387,12 +411,14 @@ def task_reset(code, P, state, obs, M):
 
 
 @nb.njit(**_FAST_JIT)
-def task_autoreset(code, P, state, obs, M, rows, u, ranges):
+def task_autoreset(code, P, state, obs, M, rows, u, ranges, out):
     """Reset the rows ``rows`` onto the relative equilibrium and evaluate them, in place: row
     ``rows[r]`` gets ``g = g_ref = I``, ``xi = s0 xi_re`` and the target ``s1`` with
     ``s0 = lo0 + (hi0 - lo0) u[r, 0]``, ``s1 = lo1 + (hi1 - lo1) u[r, 1]`` (``ranges = (lo0, hi0,
     lo1, hi1)``), the same numbers as :meth:`releq_gym.envs.config.TaskConfig.sample_reset`'s fast
-    path followed by :func:`task_reset`; the other columns (the external force) are kept."""
+    path followed by :func:`task_reset`; the other columns (the external force) are kept. The
+    rows' entries of ``out`` (:func:`task_step`) become 0: a reset row's step has reward 0 and
+    neither flag."""
     k = rows.shape[0]
     sub = state[:k].copy()
     sub_obs = obs[:k].copy()
@@ -417,3 +443,6 @@ def task_autoreset(code, P, state, obs, M, rows, u, ranges):
         i = rows[r]
         state[i, :] = sub[r, :]
         obs[i, :] = sub_obs[r, :]
+        out[0, i] = 0.0  # the step's reward and flags of a reset row
+        out[1, i] = 0.0
+        out[2, i] = 0.0

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
 from .layout import task_layout
+from .task_kernels import phase_clock
 from .threads import run_step
 
 __all__ = [
@@ -72,6 +73,8 @@ _P_WEIGHTS = LAYOUT.p_weights
 _P_SPEED_ROW = LAYOUT.p_speed_row
 _P_XI_RE = LAYOUT.p_xi_re
 _P_FORCES = LAYOUT.p_forces
+_P_PHASE_N = LAYOUT.p_phase_n
+_PARAM_WIDTH = LAYOUT.param_width
 
 _JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 _FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
@@ -272,8 +275,7 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
         state[i, _TRUNCATED] = W[_TC * _B + j]
         state[i, _PENALTY] = W[_PN * _B + j]
         if step != last:
-            half_t = 0.5 * step * P[_P_DT]
-            phase_c, phase_s = math.cos(half_t), math.sin(half_t)
+            phase_c, phase_s = phase_clock(P, _P_PHASE_N, _PARAM_WIDTH, step, P[_P_DT])
             last = step
         for r in range(6):
             obs[i, r] = W[(_Y + r) * _B + j]
@@ -455,7 +457,7 @@ def task_reset_se3(code, P, state, obs, M):
 
 
 @nb.njit(**_FAST_JIT)
-def task_autoreset_se3(code, P, state, obs, M, rows, u, ranges):
+def task_autoreset_se3(code, P, state, obs, M, rows, u, ranges, out):
     """:func:`releq_gym.envs.task_kernels.task_autoreset` for SE(3) (4x4 ``g``, 6-vector ``xi``)."""
     k = rows.shape[0]
     sub = state[:k].copy()
@@ -482,3 +484,6 @@ def task_autoreset_se3(code, P, state, obs, M, rows, u, ranges):
         i = rows[r]
         state[i, :] = sub[r, :]
         obs[i, :] = sub_obs[r, :]
+        out[0, i] = 0.0  # the step's reward and flags of a reset row
+        out[1, i] = 0.0
+        out[2, i] = 0.0

@@ -288,14 +288,16 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             )
         if resetting:
             rows = np.flatnonzero(auto)
-            rngs = [self._rngs[i] for i in rows.tolist()]
+            indices = rows.tolist()
+            all_rngs = self._rngs
+            rngs = [all_rngs[i] for i in indices]
             if self._randomizer.active:
                 # the same order of draws as a reset: the parameters, then the initial state
-                for i, rng in zip(rows.tolist(), rngs, strict=True):
+                for i, rng in zip(indices, rngs, strict=True):
                     self._drawn[i] = self._randomizer.draw(rng)
                     self._model[i] = self._randomizer.model_row(self._drawn[i])
-            c.autoreset(rngs, rows, self._state, self._obs, self._model)
-            self._out[:, rows] = 0.0  # a reset call: reward 0, both flags False
+            # the reset rows' step: reward 0, both flags False (written into self._out)
+            c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out)
         out = self._out
         terminated = out[1] != 0.0
         truncated = out[2] != 0.0

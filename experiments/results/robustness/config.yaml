@@ -43,6 +43,13 @@ perturbations:
     - 0.003
     - 0.01
     - 0.03
+  disturbance_unmatched:
+    sizes:
+    - 0
+    - 0.0003
+    - 0.001
+    - 0.003
+    - 0.01
   steps_per_period:
     sizes:
     - 64
@@ -62,27 +69,6 @@ agents:
     epsilon: 0.1
 - name: mpc
   episodes: 2
-  exclude:
-    observation_noise:
-    - 0.001
-    - 0.03
-    action_noise:
-    - 0.01
-    - 0.3
-    action_delay:
-    - 1
-    - 4
-    disturbance:
-    - 0.003
-    - 0.1
-    disturbance_walk:
-    - 0.01
-    - 0.03
-    steps_per_period:
-    - 8
-    parameters:
-    - 0.05
-    - 0.2
 - name: ppo
   runs: experiments/results/standard/runs/ppo
 - name: ppo

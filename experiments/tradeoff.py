@@ -11,8 +11,9 @@ episode per setting is the whole story), evaluation seed ``10_000``, on every id
 :func:`releq_gym.env_ids` (or ``--envs``):
 
 * the scripted ``speed_control`` agent at ``eps`` in ``{0.05, 0.1, 0.2, 0.3}`` (``rho`` tracking
-  the target, the agent's default); its episode lasts as long as the speed change needs at
-  ``|rho| = 2`` plus three primitives;
+  the target, the agent's default), and its ``mode="fastest"`` (per-primitive ``eps`` and
+  ``rho``, the largest step under the force bound; setting ``fastest``); an episode lasts as
+  long as the speed change needs at ``|rho| = 2`` plus three primitives;
 * the MPC at several horizons (and, in the full run, two larger force weights to show its own
   effort/time trade-off); its episodes last ``--mpc-duration`` time units;
 * PPO at every trained checkpoint found by ``--ppo`` globs (default: ``runs/ppo/<env>/seed_*``
@@ -138,17 +139,21 @@ def _row(env_id: str, agent: str, setting: str, m: dict[str, Any], note: str = "
 
 
 def scripted_points(env_id: str, eps_values: Sequence[float], initial: float, target: float):
-    """Scripted agent rows (or one note row when the agent is not available)."""
+    """Scripted agent rows (or one note row when the agent is not available): the fixed-eps agent
+    at each ``eps``, then the bound-aware ``mode="fastest"`` agent (per-primitive eps and rho, the
+    largest step under the force bound) from ``eps = 0.1``."""
     from agents.registry import make_agent
 
     rows = []
-    for eps in eps_values:
+    settings = [(f"eps={eps:g}", eps, "fixed") for eps in eps_values]
+    settings.append(("fastest", 0.1, "fastest"))
+    for label, eps, mode in settings:
         primitives = math.ceil(abs(target - initial) / (2.0 * eps * eps)) + 3
         duration = primitives * PRIMITIVE
         try:
             m = _episode(
                 env_id,
-                lambda env, e=eps: make_agent("scripted", env, epsilon=e),
+                lambda env, e=eps, md=mode: make_agent("scripted", env, epsilon=e, mode=md),
                 duration,
                 initial,
                 target,
@@ -156,10 +161,8 @@ def scripted_points(env_id: str, eps_values: Sequence[float], initial: float, ta
         except ImportError as error:
             note = f"skipped: {error}"
             return [{"env_id": env_id, "agent": "scripted", "setting": "-", "note": note}]
-        rows.append(_row(env_id, "scripted", f"eps={eps:g}", m))
-        print(
-            f"  scripted eps={eps:g}: t={m['time_to_target']:.1f} effort={m['control_effort']:.3g}"
-        )
+        rows.append(_row(env_id, "scripted", label, m))
+        print(f"  scripted {label}: t={m['time_to_target']:.1f} effort={m['control_effort']:.3g}")
     return rows
 
 

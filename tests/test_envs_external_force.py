@@ -93,6 +93,8 @@ def test_bad_external_force_is_named():
     vec = gym.make_vec("ReleqSatellite-v0", num_envs=2, vectorization_mode="vector_entry_point")
     with pytest.raises(ValueError, match="force"):
         vec.unwrapped.set_external_force(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="force"):
+        vec.unwrapped.set_external_force([[0.0, 0.0, 0.0], [0.0]])  # ragged
 
 
 @pytest.mark.parametrize("env_id", IDS)

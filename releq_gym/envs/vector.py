@@ -161,7 +161,11 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             ValueError: Unless ``force`` is finite with one of the two shapes.
         """
         lay = self._layout
-        shape = (lay.n,) if np.ndim(force) == 1 else (self.num_envs, lay.n)
+        try:
+            one = np.ndim(force) == 1
+        except ValueError:  # a ragged nesting: reported by finite_array with the batched shape
+            one = False
+        shape = (lay.n,) if one else (self.num_envs, lay.n)
         self._state[:, lay.col_ext : lay.col_ext + lay.n] = finite_array("force", force, shape)
 
     def controller_state(self) -> dict[str, Any]:

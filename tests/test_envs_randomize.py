@@ -10,6 +10,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from vector_helpers import single_next_step
 
 import releq_gym
 
@@ -53,32 +54,12 @@ def test_zero_widths_are_the_nominal_environment_bit_for_bit(env_id):
             np.testing.assert_array_equal(o1, o2)
 
 
-def _single_runs(env_id, seed, actions, kw):
-    """Single environments with NEXT_STEP autoreset semantics, one per sub-environment."""
-    envs = [gym.make(env_id, **kw) for _ in range(actions.shape[1])]
-    first = [e.reset(seed=seed + i) for i, e in enumerate(envs)]
-    done = [False] * len(envs)
-    records = []
-    for a in actions:
-        step = []
-        for i, e in enumerate(envs):
-            if done[i]:
-                o, info = e.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, info = e.step(a[i])
-            done[i] = te or tr
-            step.append((o, r, te, tr, info))
-        records.append(step)
-    return first, records
-
-
 @pytest.mark.parametrize("perturbation", [0.05, 0.0])
 @pytest.mark.parametrize("env_id", IDS)
 def test_batched_equals_single_with_randomized_parameters(env_id, perturbation):
     kw = {**KW, "perturbation": perturbation, "randomize": _widths(env_id, 0.2)}
     actions = _actions(env_id)
-    first, single = _single_runs(env_id, 30, actions, kw)
+    first, single = single_next_step(env_id, 30, actions, kw)
     vec = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **kw)
     obs, info = vec.reset(seed=30)
     for i in range(N):

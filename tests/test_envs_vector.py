@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from vector_helpers import single_next_step
 
 import releq_gym
 
@@ -31,22 +32,8 @@ def _actions(seed: int, steps: int = STEPS, n: int = N, m: int = 2) -> np.ndarra
 
 def _single_next_step(env_id, seed, actions, kw):
     """Single environments driven with NEXT_STEP autoreset semantics, one per sub-environment."""
-    envs = [gym.make(env_id, **kw) for _ in range(actions.shape[1])]
-    obs0 = [e.reset(seed=seed + i)[0] for i, e in enumerate(envs)]
-    done = [False] * len(envs)
-    records = []
-    for a in actions:
-        step = []
-        for i, e in enumerate(envs):
-            if done[i]:
-                o, info = e.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, info = e.step(a[i])
-            done[i] = te or tr
-            step.append((o, r, te, tr, info))
-        records.append(step)
-    return np.array(obs0), records
+    first, records = single_next_step(env_id, seed, actions, kw)
+    return np.array([obs for obs, _ in first]), records
 
 
 @pytest.mark.parametrize("perturbation", [0.05, 0.0])  # 0: the compiled autoreset path

@@ -231,21 +231,8 @@ class ReleqEnv(TaskAttributes, gym.Env[np.ndarray, np.ndarray]):
             action = self._coerce_action(action)
         buffer[0] = action
         c = self._config
-        if (
-            c.task_step_serial(
-                c.code,
-                c.I,
-                c.Iinv,
-                c.params,
-                self._state,
-                buffer,
-                self._obs,
-                self._active,
-                self._model,
-                self._out,
-            )
-            >= 0
-        ):
+        args = c.step_args(self._state, buffer, self._obs, self._active, self._model, self._out)
+        if c.task_step_serial(*args) >= 0:
             raise ValueError(f"action must be finite, got {action!r}")
         info, v = c.row_info(self._state[0], c.dt)
         if self._parameters is not None:

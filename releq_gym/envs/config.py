@@ -410,6 +410,19 @@ class TaskConfig:
                 raise ValueError(f"options['xi'] must satisfy |xi_i| <= xi_limit = {self.xi_limit}")
         return ResetOptions(initial, target, g, xi)
 
+    def step_args(
+        self,
+        state: np.ndarray,
+        action: np.ndarray,
+        obs: np.ndarray,
+        active: np.ndarray,
+        model: np.ndarray,
+        out: np.ndarray,
+    ) -> tuple[Any, ...]:
+        """The arguments of ``task_step_serial`` for these arrays (``task_step_parallel`` takes
+        the thread count after them)."""
+        return (self.code, self.I, self.Iinv, self.params, state, action, obs, active, model, out)
+
     def reset_rows(
         self,
         state: np.ndarray,

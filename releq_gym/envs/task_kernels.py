@@ -67,6 +67,8 @@ __all__ = [
     "no_model",
     "phase_clock",
     "phase_table",
+    "gather_reset_rows",
+    "scatter_reset_rows",
     "task_autoreset",
     "task_reset",
     "task_step",
@@ -419,30 +421,52 @@ def task_autoreset(code, P, state, obs, M, rows, u, ranges, out):
     path followed by :func:`task_reset`; the other columns (the external force) are kept. The
     rows' entries of ``out`` (:func:`task_step`) become 0: a reset row's step has reward 0 and
     neither flag."""
-    k = rows.shape[0]
-    sub = state[:k].copy()
-    sub_obs = obs[:k].copy()
+    sub, sub_obs, sub_model = gather_reset_rows(
+        P, state, obs, M, rows, u, ranges, 3, 3, COL_G_REF, COL_XI, COL_TARGET, P_XI_RE
+    )
+    task_reset(code, P, sub, sub_obs, sub_model)
+    scatter_reset_rows(state, obs, out, rows, sub, sub_obs)
+
+
+@nb.njit(**_JIT, inline="always")
+def gather_reset_rows(
+    P, state, obs, M, rows, u, ranges, k, n, col_g_ref, col_xi, col_target, p_xi_re
+):
+    """Copies of the rows ``rows`` (state, observation, model) reset onto the relative
+    equilibrium as :func:`task_autoreset` describes (``k x k`` matrices ``g`` at column 0 and
+    ``g_ref`` at ``col_g_ref``, ``n`` velocities at ``col_xi``, the target at ``col_target``,
+    ``xi_re`` at ``P[p_xi_re:]``), for either task layout."""
+    count = rows.shape[0]
+    sub = state[:count].copy()
+    sub_obs = obs[:count].copy()
     lanes = M.shape[0] > 0
-    sub_model = M[:k].copy() if lanes else M
+    sub_model = M[:count].copy() if lanes else M
     lo0, hi0, lo1, hi1 = ranges[0], ranges[1], ranges[2], ranges[3]
-    for r in range(k):
+    for r in range(count):
         i = rows[r]
         sub[r, :] = state[i, :]
         if lanes:
             sub_model[r, :] = M[i, :]
         speed0 = lo0 + (hi0 - lo0) * u[r, 0]
-        for a in range(3):
-            for b in range(3):
+        for a in range(k):
+            for b in range(k):
                 one = 1.0 if a == b else 0.0
-                sub[r, 3 * a + b] = one
-                sub[r, COL_G_REF + 3 * a + b] = one
-            sub[r, COL_XI + a] = speed0 * P[P_XI_RE + a]
-        sub[r, COL_TARGET] = lo1 + (hi1 - lo1) * u[r, 1]
-    task_reset(code, P, sub, sub_obs, sub_model)
-    for r in range(k):
+                sub[r, k * a + b] = one
+                sub[r, col_g_ref + k * a + b] = one
+        for a in range(n):
+            sub[r, col_xi + a] = speed0 * P[p_xi_re + a]
+        sub[r, col_target] = lo1 + (hi1 - lo1) * u[r, 1]
+    return sub, sub_obs, sub_model
+
+
+@nb.njit(**_JIT, inline="always")
+def scatter_reset_rows(state, obs, out, rows, sub, sub_obs):
+    """Write the evaluated copies back into the rows ``rows``; their step's reward and flags in
+    ``out`` become 0."""
+    for r in range(rows.shape[0]):
         i = rows[r]
         state[i, :] = sub[r, :]
         obs[i, :] = sub_obs[r, :]
-        out[0, i] = 0.0  # the step's reward and flags of a reset row
+        out[0, i] = 0.0
         out[1, i] = 0.0
         out[2, i] = 0.0

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
 from .layout import task_layout
-from .task_kernels import phase_clock
+from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows
 from .threads import run_step
 
 __all__ = [
@@ -459,31 +459,8 @@ def task_reset_se3(code, P, state, obs, M):
 @nb.njit(**_FAST_JIT)
 def task_autoreset_se3(code, P, state, obs, M, rows, u, ranges, out):
     """:func:`releq_gym.envs.task_kernels.task_autoreset` for SE(3) (4x4 ``g``, 6-vector ``xi``)."""
-    k = rows.shape[0]
-    sub = state[:k].copy()
-    sub_obs = obs[:k].copy()
-    lanes = M.shape[0] > 0
-    sub_model = M[:k].copy() if lanes else M
-    lo0, hi0, lo1, hi1 = ranges[0], ranges[1], ranges[2], ranges[3]
-    for r in range(k):
-        i = rows[r]
-        sub[r, :] = state[i, :]
-        if lanes:
-            sub_model[r, :] = M[i, :]
-        speed0 = lo0 + (hi0 - lo0) * u[r, 0]
-        for a in range(4):
-            for b in range(4):
-                one = 1.0 if a == b else 0.0
-                sub[r, 4 * a + b] = one
-                sub[r, _G_REF + 4 * a + b] = one
-        for a in range(6):
-            sub[r, _XI + a] = speed0 * P[_P_XI_RE6 + a]
-        sub[r, _TARGET] = lo1 + (hi1 - lo1) * u[r, 1]
+    sub, sub_obs, sub_model = gather_reset_rows(
+        P, state, obs, M, rows, u, ranges, 4, 6, _G_REF, _XI, _TARGET, _P_XI_RE6
+    )
     task_reset_se3(code, P, sub, sub_obs, sub_model)
-    for r in range(k):
-        i = rows[r]
-        state[i, :] = sub[r, :]
-        obs[i, :] = sub_obs[r, :]
-        out[0, i] = 0.0  # the step's reward and flags of a reset row
-        out[1, i] = 0.0
-        out[2, i] = 0.0
+    scatter_reset_rows(state, obs, out, rows, sub, sub_obs)

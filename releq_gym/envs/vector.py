@@ -271,18 +271,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         bad = self.thread_policy.run(
             c.task_step_serial,
             c.task_step_parallel,
-            (
-                c.code,
-                c.I,
-                c.Iinv,
-                c.params,
-                self._state,
-                buffer,
-                self._obs,
-                active,
-                self._model,
-                self._out,
-            ),
+            c.step_args(self._state, buffer, self._obs, active, self._model, self._out),
             self.num_envs,
             self.num_threads,
         )

@@ -37,6 +37,7 @@ def run(
         "started_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime(started)),
         "settings": {
             "quick": quick,
+            "sections": list(sections),
             "repeats": settings.repeats,
             "single_steps": settings.single_steps,
             "batch_sizes": list(settings.batch_sizes),

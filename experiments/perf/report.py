@@ -7,7 +7,7 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from .settings import BATCHED_TARGETS, SE3_TARGET_FACTOR, TARGETS
+from .settings import BATCHED_TARGETS, SE3_TARGET_FACTOR, SECTIONS, TARGETS
 
 __all__ = ["machine_info", "print_tables", "tables", "targets", "to_markdown"]
 
@@ -216,6 +216,9 @@ def to_markdown(results: dict[str, Any]) -> str:
     machine = results["machine"]
     settings = results["settings"]
     command = "python -m experiments.perf" + (" --quick" if settings["quick"] else "")
+    sections = settings.get("sections")
+    if sections is not None and list(sections) != list(SECTIONS):
+        command += " --sections " + " ".join(sections)
     lines = [
         "# Performance benchmark",
         "",

@@ -35,7 +35,7 @@ from ..mechanics import MechanicalSystem
 from ..validation import ArgumentTypeError, nonnegative
 from .config import TaskConfig
 
-__all__ = ["ParameterRandomizer", "draw_parameters", "parameter_widths"]
+__all__ = ["ParameterRandomizer", "batched_parameters", "draw_parameters", "parameter_widths"]
 
 
 def parameter_widths(

@@ -333,7 +333,10 @@ def _evaluate_lanes(P, W, nb_, lanes):
         W[(_E + 4) * _B + j] = (
             W[(_GR + 2) * _B + j] * dx + W[(_GR + 5) * _B + j] * dy + W[(_GR + 8) * _B + j] * dz
         )
+    fix = False
     for j in range(nb_):
+        fix = fix | (W[_FX * _B + j] != 0.0)
+    for j in range(nb_ if fix else 0):  # (entered only when needed: see kernels._exp3_fix)
         if W[_FX * _B + j] != 0.0:
             h = _relative_rotation(W, j)
             e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])

@@ -214,9 +214,24 @@ def _exp3_series(code, W, j):
     _exp3(code, W, j, a, b, w0, w1, w2)
 
 
+@nb.njit(**_JIT, inline="always")
+def _any_outside(W, row, nb_):
+    """Whether a lane's squared angle (row ``row``) is outside the series' range (NaN counts)."""
+    outside = False
+    for j in range(nb_):
+        outside = outside | (not W[row * _B + j] < _SERIES_T2)
+    return outside
+
+
 @nb.njit(**_JIT)
 def _exp3_fix(code, W, nb_):
-    """The closed-form exponential in the lanes whose angle is outside the series' range."""
+    """The closed-form exponential in the lanes whose angle is outside the series' range.
+
+    The pass is entered only when such a lane exists: in the loop, whose ``sin``/``cos`` LLVM may
+    evaluate in every lane and select (if-conversion), they would cost more than the integrator's
+    whole stage."""
+    if not _any_outside(W, _R3_T2, nb_):
+        return
     for j in range(nb_):
         t2 = W[_R3_T2 * _B + j]
         if not t2 < _SERIES_T2:
@@ -477,6 +492,9 @@ def _exp_se3_series(W, j):
 
 @nb.njit(**_JIT)
 def _exp_se3_fix(W, nb_):
+    """:func:`_exp3_fix` on SE(3)."""
+    if not _any_outside(W, _R6_T2, nb_):
+        return
     for j in range(nb_):
         t2 = W[_R6_T2 * _B + j]
         if not t2 < _SERIES_T2:

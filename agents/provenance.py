@@ -32,6 +32,8 @@ def environment_info() -> dict[str, Any]:
     """Machine, package versions and git commit, for configs and benchmark tables."""
     from importlib import metadata
 
+    from releq_gym._numba import vector_width
+
     versions: dict[str, str] = {"python": platform.python_version()}
     for dist in (
         "releq_gym",
@@ -65,6 +67,7 @@ def environment_info() -> dict[str, Any]:
             "cpu": cpu,
             "cpu_count": os.cpu_count(),
             "affinity": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+            "numba_vectors": vector_width(),
         },
         "versions": versions,
         "git_commit": commit,

@@ -15,6 +15,7 @@ import numba as nb
 import numpy as np
 import pytest
 
+from releq_gym._numba import vector_width
 from releq_gym.mechanics import kernels
 from releq_gym.systems import planar_body, satellite, underwater_vehicle
 
@@ -54,6 +55,8 @@ def test_block_integrator_is_vectorized(group):
     scalar = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}sd|mulsd)\b", asm))
     assert packed >= 100, (packed, scalar)
     assert packed >= 0.5 * scalar, (packed, scalar)
+    if vector_width().startswith("512"):  # releq_gym._numba: eight lanes per instruction
+        assert len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd)\s+[^\n]*zmm", asm)) >= 50
 
 
 def _task_cases():

@@ -25,6 +25,7 @@ def machine_info() -> dict[str, Any]:
         "usable_cores": machine["affinity"],
         "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
         "platform": machine["platform"],
+        "numba_vectors": machine["numba_vectors"],
         **{name: version for name, version in info["versions"].items()},
         "git": None if commit is None else commit[:12] + ("-dirty" if info["git_dirty"] else ""),
     }
@@ -228,7 +229,8 @@ def to_markdown(results: dict[str, Any]) -> str:
         "",
         f"Machine: {machine['cpu']}, {machine['logical_cores']} logical cores "
         f"(load {machine['load_average_1min']} at start), {machine['platform']}; "
-        f"Python {machine['python']}, NumPy {machine['numpy']}, numba {machine.get('numba')}, "
+        f"Python {machine['python']}, NumPy {machine['numpy']}, numba {machine.get('numba')} "
+        f"(vectors: {machine.get('numba_vectors', 'not recorded')}), "
         f"Gymnasium {machine['gymnasium']}, SB3 {machine.get('stable_baselines3')}, "
         f"torch {machine.get('torch')}; code at `{machine.get('git')}`.",
         "",

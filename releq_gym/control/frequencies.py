@@ -23,9 +23,9 @@ import functools
 import math
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 
+from .._numba import nb
 from ..mechanics import MechanicalSystem
 from .system_data import system_data
 

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 import scipy.linalg
+
+from .._numba import nb
 
 Array = np.ndarray
 

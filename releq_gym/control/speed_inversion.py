@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numba as nb
 import numpy as np
 
+from .._numba import nb
 from ..mechanics import MechanicalSystem
 from ..validation import finite, finite_array
 from .frequencies import (

@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba as nb
 import numpy as np
 
+from .._numba import nb
 from ..mechanics.kernels import BLOCK, FAST, ROWS_3, atan2, integrate_block
 from .layout import (
     COL_COST_FORCE,

@@ -22,9 +22,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba as nb
 import numpy as np
 
+from .._numba import nb
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
 from .layout import task_layout
 from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows

@@ -29,8 +29,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-import numba
-
+from .._numba import numba
 from ..validation import positive_int
 
 __all__ = [

@@ -33,9 +33,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba as nb
 import numpy as np
 
+from .._numba import nb
 from ..lie import SE2, SE3, SO3
 from .system import MechanicalSystem
 

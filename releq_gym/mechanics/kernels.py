@@ -14,7 +14,12 @@ and stages. Row offsets: :data:`ROWS_3` (SO(3), SE(2): 3-vectors, 3x3 matrices) 
 ``t^2`` (``t`` the rotation angle; 10 terms, truncation error below 3e-20 relative for
 ``t^2 < 1``, i.e. exact to rounding; no sqrt, sin or cos); a scalar pass afterwards recomputes
 the closed form in the lanes with ``t^2 >= 1`` (none in an environment, whose substep angle is at
-most 1).
+most 1). The pass is entered only when a lane needs it: LLVM if-converts its loop and would
+otherwise call ``sin`` and ``cos`` in every lane of every stage, which cost more than the rest of
+the integrator (the SE(3) integrator ran 3x slower that way).
+
+**Vector width.** On processors with AVX-512 the package has LLVM prefer 512-bit vectors
+(:mod:`releq_gym._numba`; the same numbers at either width).
 
 **Groups.** The system enters through ``I``, ``I^{-1}`` and the group's ``kernel_code``
 (:attr:`releq_gym.lie.MatrixLieGroup.kernel_code`), which selects the group's closed forms

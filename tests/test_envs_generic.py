@@ -166,6 +166,34 @@ def test_se3_pose_error_near_a_half_turn_matches_the_reference():
     assert np.array(_so3_log(*np.eye(3).ravel())).tolist() == [0.0, 0.0, 0.0]
 
 
+@pytest.mark.parametrize("lanes", [64, 37])
+def test_se3_block_evaluation_logs_every_lane(lanes):
+    """The block evaluation's rotation vectors, lanes on both sides of pi/2 (the skew and the
+    symmetric part, selected per lane in one vector loop) and near pi, in a full and a partial
+    block, against ``SO3.log``."""
+    import gymnasium as gym
+
+    from releq_gym.envs import task_kernels_se3 as tk
+    from releq_gym.mechanics.kernels import BLOCK
+
+    config = gym.make("ReleqUnderwaterVehicle-v0").unwrapped._config
+    rng = np.random.default_rng(lanes)
+    W = np.zeros(tk._WIDTH * BLOCK)
+    expected = []
+    for j in range(lanes):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = [rng.uniform(0, math.pi), math.pi - 10.0 ** rng.uniform(-10, -6)][j % 2]
+        R_ref = np.asarray(SO3.exp(rng.normal(size=3)))
+        R = R_ref @ np.asarray(SO3.exp(angle * axis))
+        W[[(tk._GR + k) * BLOCK + j for k in range(9)]] = R_ref.ravel()
+        W[[(tk._WG + k) * BLOCK + j for k in range(9)]] = R.ravel()
+        expected.append(SO3.log(R_ref.T @ R))
+    tk._evaluate_lanes(config.params, W, lanes, False)
+    got = np.array([[W[(tk._E + k) * BLOCK + j] for k in range(3)] for j in range(lanes)])
+    np.testing.assert_allclose(got, np.array(expected), atol=1e-9)
+
+
 def test_axis_frame_rejects_what_it_cannot_do():
     with pytest.raises(NotImplementedError, match="xi_re"):
         axis_frame(SE2, [1.0, 0.5, 0.0])  # a circular glide

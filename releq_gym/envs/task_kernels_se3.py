@@ -4,9 +4,8 @@ The twins of :mod:`releq_gym.envs.task_kernels` (same signature, same task, same
 termination and charge, documented in :mod:`releq_gym.envs.task`) on the layout
 ``task_layout(6, 5, 4)`` (:mod:`releq_gym.envs.layout`), with the integrator
 :func:`releq_gym.mechanics.kernels.integrate_block_se3` fused into the pass over each block and the
-evaluation vectorized across its lanes (the rotation's logarithm from its skew part in the vector
-loop; the lanes turned by more than pi/2, where the symmetric part is needed, recomputed in a
-scalar pass). The single and the vector environment call the same kernel, so they agree bit for
+evaluation vectorized across its lanes (the rotation's logarithm as straight-line code: its skew
+part where the angle is at most pi/2, its symmetric part beyond, selected per lane). The single and the vector environment call the same kernel, so they agree bit for
 bit.
 
 Pose error (``xi_re`` along ``e4``, a steady translation along the first body axis; a general
@@ -82,16 +81,15 @@ _FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_mo
 _WG, _WX, _WF = ROWS_SE3["G"], ROWS_SE3["X"], ROWS_SE3["F"]
 # the task's rows over the integrator's dead scratch: inputs g_ref (12: R_ref row-major, p_ref),
 # target, step, clipped action (5); outputs clipped xi (6), clipped pose error (5), pose error
-# (5), speed, transverse, reward, the four costs, diverged, truncated, termination charge, and the
-# lanes whose logarithm needs the scalar pass
+# (5), speed, transverse, reward, the four costs, diverged, truncated, termination charge
 _GR = ROWS_SE3["E"]
 _TG, _ST, _A = _GR + 12, _GR + 13, _GR + 14
 _Y, _P, _E = _GR + 19, _GR + 25, _GR + 30
 _SP, _TR, _RW, _C = _GR + 35, _GR + 36, _GR + 37, _GR + 38
-_DV, _TC, _PN, _FX = _GR + 42, _GR + 43, _GR + 44, _GR + 45
+_DV, _TC, _PN = _GR + 42, _GR + 43, _GR + 44
 # per-lane systems: I and I^-1 in the integrator's rows I, IINV, the speed row after them
 _LI, _LV, _LS = ROWS_SE3["I"], ROWS_SE3["IINV"], ROWS_SE3["LANES_WIDTH"]
-_WIDTH = max(_LS + 6, _GR + 46)
+_WIDTH = max(_LS + 6, _GR + 45)
 _B = BLOCK
 
 
@@ -103,33 +101,40 @@ def _clip(x, limit):
 
 @nb.njit(**_JIT, inline="always")
 def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
-    """Rotation vector of ``R`` (norm in ``[0, pi]``): from the skew part for angles up to pi/2,
-    from the symmetric part beyond (accurate near pi)."""
+    """Rotation vector of ``R`` (norm in ``[0, pi]``): from the skew part where the angle is at
+    most pi/2 (``c = cos t >= 0``), from the symmetric part beyond (accurate near pi).
+
+    Straight-line code: both parts are computed in every lane and the result selected (the
+    symmetric part's pivot too), so that the evaluation's loop stays vectorized when the lanes
+    differ (random actions turn about half the vehicles past pi/2). Each lane's value is that of
+    the part its case selects, the same operations in the same order as a branch would do.
+    """
     v0, v1, v2 = 0.5 * (R21 - R12), 0.5 * (R02 - R20), 0.5 * (R10 - R01)  # sin(t) a
     s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     c = 0.5 * (R00 + R11 + R22 - 1.0)
     theta = atan2(s, c)
-    if c >= 0.0:
-        f = theta / s if s > 0.0 else 1.0
-        return f * v0, f * v1, f * v2
-    # (R + R^T)/2 - c I = (1 - c) a a^T
+    f = theta / s if s > 0.0 else 1.0
+    # c < 0: (R + R^T)/2 - c I = (1 - c) a a^T; a from the column of the largest diagonal entry
     q = 1.0 / (1.0 - c)
     d0, d1, d2 = (R00 - c) * q, (R11 - c) * q, (R22 - c) * q
-    if d0 >= d1 and d0 >= d2:
-        a0 = math.sqrt(max(d0, 0.0))
-        a1 = 0.5 * (R01 + R10) * q / a0
-        a2 = 0.5 * (R02 + R20) * q / a0
-    elif d1 >= d2:
-        a1 = math.sqrt(max(d1, 0.0))
-        a0 = 0.5 * (R01 + R10) * q / a1
-        a2 = 0.5 * (R12 + R21) * q / a1
-    else:
-        a2 = math.sqrt(max(d2, 0.0))
-        a0 = 0.5 * (R02 + R20) * q / a2
-        a1 = 0.5 * (R12 + R21) * q / a2
+    s01 = 0.5 * (R01 + R10) * q
+    s02 = 0.5 * (R02 + R20) * q
+    s12 = 0.5 * (R12 + R21) * q
+    p0 = (d0 >= d1) & (d0 >= d2)
+    p1 = (not p0) & (d1 >= d2)
+    p2 = (not p0) & (not p1)
+    ap = math.sqrt(max(d0 if p0 else (d1 if p1 else d2), 0.0))
+    a0 = ap if p0 else (s01 if p1 else s02) / ap
+    a1 = ap if p1 else (s01 if p0 else s12) / ap
+    a2 = ap if p2 else (s02 if p0 else s12) / ap
     if a0 * v0 + a1 * v1 + a2 * v2 < 0.0:
         a0, a1, a2 = -a0, -a1, -a2
-    return theta * a0, theta * a1, theta * a2
+    skew = c >= 0.0
+    return (
+        f * v0 if skew else theta * a0,
+        f * v1 if skew else theta * a1,
+        f * v2 if skew else theta * a2,
+    )
 
 
 def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None):
@@ -313,17 +318,12 @@ def _relative_rotation(W, j):
 
 @nb.njit(**_FAST_JIT)
 def _evaluate_lanes(P, W, nb_, lanes):
-    """Observation, cost terms and flags of every lane (the pose error's rotation vector from the
-    skew part, exact for angles up to pi/2; the other lanes' from :func:`_so3_log` in a scalar
-    pass), vectorized across the lanes."""
+    """Observation, cost terms and flags of every lane (the pose error's rotation vector by
+    :func:`_so3_log`), vectorized across the lanes."""
     for j in range(nb_):
         h = _relative_rotation(W, j)
-        v0, v1, v2 = 0.5 * (h[7] - h[5]), 0.5 * (h[2] - h[6]), 0.5 * (h[3] - h[1])  # sin(t) a
-        s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-        c = 0.5 * (h[0] + h[4] + h[8] - 1.0)
-        f = atan2(s, c) / s if s > 0.0 else 1.0
-        W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = f * v0, f * v1, f * v2
-        W[_FX * _B + j] = 0.0 if c >= 0.0 else 1.0
+        e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])
+        W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = e0, e1, e2
         dx = W[(_WG + 9) * _B + j] - W[(_GR + 9) * _B + j]
         dy = W[(_WG + 10) * _B + j] - W[(_GR + 10) * _B + j]
         dz = W[(_WG + 11) * _B + j] - W[(_GR + 11) * _B + j]
@@ -333,14 +333,6 @@ def _evaluate_lanes(P, W, nb_, lanes):
         W[(_E + 4) * _B + j] = (
             W[(_GR + 2) * _B + j] * dx + W[(_GR + 5) * _B + j] * dy + W[(_GR + 8) * _B + j] * dz
         )
-    fix = False
-    for j in range(nb_):
-        fix = fix | (W[_FX * _B + j] != 0.0)
-    for j in range(nb_ if fix else 0):  # (entered only when needed: see kernels._exp3_fix)
-        if W[_FX * _B + j] != 0.0:
-            h = _relative_rotation(W, j)
-            e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])
-            W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = e0, e1, e2
     if lanes:
         _costs_lanes(P, W, nb_)
     else:

@@ -8,8 +8,9 @@ AVX-512 (its ``prefer-256-bit`` tuning), so that the lane loops of the block int
 (:mod:`releq_gym.mechanics.kernels`) run four float64 lanes per instruction instead of eight.
 Where the host has AVX-512 (``avx512f``), this module sets numba's ``CPU_FEATURES`` to the host's
 features plus ``-prefer-256-bit``. On the 2-core Xeon (Emerald Rapids) of the project's
-measurements the SE(3) integrator ran 1.4-1.8x faster and a batched step 5-14% faster
-(``python -m experiments.perf``, which names the width in its header).
+measurements (``python -m experiments.perf``, which names the width in its header; README,
+"Performance") the satellite's and the vehicle's batched steps gained 10-25% against a run with
+``RELEQ_VECTOR_BITS=256``; the planar body's difference stayed within the runs' spread.
 
 * **Numbers do not depend on it.** The kernels are strict IEEE (no fast-math, no contraction of a
   multiply and an add): every lane runs the same operations at either width

@@ -66,6 +66,7 @@ from .task_kernels_se3 import (
     task_step_se3_parallel,
     task_step_se3_serial,
 )
+from .uniforms import draw_pairs
 
 __all__ = [
     "ACCURATE_SUBSTEPS",
@@ -446,28 +447,41 @@ class TaskConfig:
 
     def autoreset(
         self,
-        rngs: list[np.random.Generator],
+        rngs: list[np.random.Generator] | None,
         rows: np.ndarray,
         state: np.ndarray,
         obs: np.ndarray,
         model: np.ndarray,
         out: np.ndarray,
+        addresses: np.ndarray | None = None,
     ) -> None:
         """Reset ``state[rows[k]]`` from ``rngs[k]`` with the default options and evaluate them:
         :meth:`sample_resets` then :meth:`reset_rows`, the same draws and numbers, in one
         compiled call when no perturbation is drawn (the two uniforms of each row from its
         generator, then ``task_autoreset``); the rows' columns of ``out`` (the step's rewards and
-        flags) become 0."""
+        flags) become 0.
+
+        ``addresses`` (optional, ``uint64``): the generators' PCG64 state addresses
+        (:func:`releq_gym.envs.uniforms.state_address`); when all are nonzero the uniforms are
+        drawn in compiled code (the same numbers and generator states) and ``rngs`` may be
+        ``None`` unless a perturbation is drawn."""
         if self.perturbation != 0.0:
+            if rngs is None:
+                raise ValueError("autoreset: rngs are needed when a perturbation is drawn")
             mask = np.zeros(state.shape[0], dtype=np.bool_)
             mask[rows] = True
             self.sample_resets(rngs, self.default_options, state, rows.tolist())
             self.reset_rows(state, obs, mask, model)
             out[:, rows] = 0.0
             return
-        u = np.empty((len(rngs), 2))
-        for k, rng in enumerate(rngs):
-            rng.random(out=u[k])
+        u = np.empty((rows.shape[0], 2))
+        if addresses is not None and addresses.all():
+            draw_pairs(addresses, u)
+        else:
+            if rngs is None:
+                raise ValueError("autoreset: rngs are needed without every state address")
+            for k, rng in enumerate(rngs):
+                rng.random(out=u[k])
         M = self.no_model if model.shape[0] == 0 else model
         self.task_autoreset(self.code, self.params, state, obs, M, rows, u, self.reset_ranges, out)
 

@@ -53,6 +53,7 @@ from .info import LazyInfo, batched_info, row_infos
 from .layout import INFO_KEYS
 from .randomize import ParameterRandomizer, batched_parameters
 from .threads import AdaptiveThreads, resolve_threads
+from .uniforms import state_address
 
 #: The values of the ``info`` keyword.
 INFO_MODES = ("lazy", "full", "none")
@@ -133,6 +134,10 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         keys = (*INFO_KEYS, "parameters") if self._randomizer.active else INFO_KEYS
         self._info_keys = (*keys, *("_" + key for key in keys))
         self._rngs: list[np.random.Generator | None] = [None] * n
+        #: Their PCG64 state addresses for the compiled autoreset draws (0: not known yet, or not
+        #: PCG64; ``releq_gym.envs.uniforms``), found at a row's first autoreset after its seeding.
+        self._rng_addresses = np.zeros(n, dtype=np.uint64)
+        self._rng_known = np.zeros(n, dtype=np.bool_)
         self._was_reset = False
 
     # ------------------------------------------------------------------ attributes
@@ -242,6 +247,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         for i in np.flatnonzero(mask).tolist():
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
+                self._rng_addresses[i], self._rng_known[i] = 0, False
             rng = self._rngs[i]
             assert rng is not None
             if randomizer.active:
@@ -281,16 +287,23 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             )
         if resetting:
             rows = np.flatnonzero(auto)
-            indices = rows.tolist()
-            all_rngs = self._rngs
-            rngs = [all_rngs[i] for i in indices]
-            if self._randomizer.active:
+            addresses = self._rng_addresses[rows]
+            rngs: list[Any] | None = None
+            if self._randomizer.active or c.perturbation != 0.0 or not addresses.all():
+                indices = rows.tolist()
+                all_rngs = self._rngs
+                rngs = [all_rngs[i] for i in indices]
+                for k, i in enumerate(indices):
+                    if not self._rng_known[i]:
+                        addresses[k] = self._rng_addresses[i] = state_address(rngs[k])
+                        self._rng_known[i] = True
+            if self._randomizer.active and rngs is not None:
                 # the same order of draws as a reset: the parameters, then the initial state
                 for i, rng in zip(indices, rngs, strict=True):
                     self._drawn[i] = self._randomizer.draw(rng)
                     self._model[i] = self._randomizer.model_row(self._drawn[i])
             # the reset rows' step: reward 0, both flags False (written into self._out)
-            c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out)
+            c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out, addresses)
         out = self._out
         terminated = out[1] != 0.0
         truncated = out[2] != 0.0

@@ -13,8 +13,9 @@ states after them, are those of ``rng.random()`` called in the same order, bit f
   returns 0 for any other (its next_double is another function), and the caller then draws in
   Python.
 * The compiled function holds the address of numpy's ``next_double`` for PCG64, which differs
-  between processes, so it is compiled in each process (``cache=False``; a fraction of a second,
-  at the first autoreset) instead of being cached on disk.
+  between processes, so it is compiled in each process (``cache=False``; about half a second)
+  instead of being cached on disk: :func:`warm_up`, which the vector environment calls when it is
+  made, so that the first autoreset does not pay it (the single environment never does).
 * It bypasses the ``Generator``'s lock: the vector environment is not meant to be stepped while
   another thread draws from one of its sub-environments' generators.
 """
@@ -27,11 +28,24 @@ import numpy as np
 
 from .._numba import nb
 
-__all__ = ["draw_pairs", "state_address"]
+__all__ = ["draw_pairs", "state_address", "warm_up"]
 
-_NEXT_DOUBLE_ADDRESS: int = (
-    ctypes.cast(np.random.PCG64().ctypes.next_double, ctypes.c_void_p).value or 0
-)
+_CAPSULE_POINTER = ctypes.pythonapi.PyCapsule_GetPointer
+_CAPSULE_POINTER.restype = ctypes.c_void_p
+_CAPSULE_POINTER.argtypes = [ctypes.py_object, ctypes.c_char_p]
+
+
+def _bitgen_words(bit_generator: np.random.BitGenerator) -> tuple[int, int]:
+    """``(state, next_double)`` of the bit generator's C struct ``bitgen_t`` (numpy's public C
+    API, ``numpy/random/bitgen.h``: ``state``, ``next_uint64``, ``next_uint32``, ``next_double``,
+    ``next_raw``), read through its capsule; unlike ``bit_generator.ctypes`` this caches nothing
+    on the generator (hundreds of bytes per sub-environment)."""
+    pointer = _CAPSULE_POINTER(bit_generator.capsule, b"BitGenerator")
+    words = ctypes.cast(pointer, ctypes.POINTER(ctypes.c_void_p))
+    return words[0] or 0, words[3] or 0
+
+
+_NEXT_DOUBLE_ADDRESS = _bitgen_words(np.random.PCG64())[1]
 # the same C function, typed to take the state's address as an integer (numba calls it directly)
 _NEXT_DOUBLE = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_uint64)(_NEXT_DOUBLE_ADDRESS)
 
@@ -40,10 +54,8 @@ def state_address(rng: np.random.Generator) -> int:
     """The address of ``rng``'s PCG64 state for :func:`draw_pairs`, or 0 when its bit generator is
     not PCG64 (then draw with ``rng`` itself). ``rng`` must stay alive while the address is used
     (the vector environment holds its generators)."""
-    interface = rng.bit_generator.ctypes
-    if ctypes.cast(interface.next_double, ctypes.c_void_p).value != _NEXT_DOUBLE_ADDRESS:
-        return 0
-    return int(interface.state_address)
+    state, next_double = _bitgen_words(rng.bit_generator)
+    return state if next_double == _NEXT_DOUBLE_ADDRESS else 0
 
 
 @nb.njit(cache=False, nogil=True)
@@ -54,3 +66,9 @@ def draw_pairs(addresses, out):  # noqa: ANN001, ANN201
         address = addresses[k]
         out[k, 0] = _NEXT_DOUBLE(address)
         out[k, 1] = _NEXT_DOUBLE(address)
+
+
+def warm_up() -> None:
+    """Compile :func:`draw_pairs` for the vector environment's argument types, once per
+    process."""
+    draw_pairs(np.zeros(0, dtype=np.uint64), np.zeros((0, 2)))

@@ -53,7 +53,7 @@ from .info import LazyInfo, batched_info, row_infos
 from .layout import INFO_KEYS
 from .randomize import ParameterRandomizer, batched_parameters
 from .threads import AdaptiveThreads, resolve_threads
-from .uniforms import state_address
+from .uniforms import state_address, warm_up
 
 #: The values of the ``info`` keyword.
 INFO_MODES = ("lazy", "full", "none")
@@ -138,6 +138,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         #: PCG64; ``releq_gym.envs.uniforms``), found at a row's first autoreset after its seeding.
         self._rng_addresses = np.zeros(n, dtype=np.uint64)
         self._rng_known = np.zeros(n, dtype=np.bool_)
+        warm_up()
         self._was_reset = False
 
     # ------------------------------------------------------------------ attributes

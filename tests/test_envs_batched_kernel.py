@@ -9,6 +9,7 @@ import os
 import gymnasium as gym
 import numpy as np
 import pytest
+from vector_helpers import next_step_records
 
 import releq_gym
 from releq_gym.envs import threads
@@ -122,21 +123,14 @@ def test_every_lane_of_a_block_equals_the_single_environment(env_id, perturbatio
         num_threads=threads.max_threads(), **kw,
     )  # fmt: skip
     vobs, _ = vec.reset(seed=50)
-    singles = {i: gym.make(env_id, **kw) for i in LANES}
-    sobs = {i: env.reset(seed=50 + i)[0] for i, env in singles.items()}
-    done = dict.fromkeys(LANES, False)
+    first, records = next_step_records({i: gym.make(env_id, **kw) for i in LANES}, 50, actions)
     ends = 0
     for i in LANES:
-        np.testing.assert_array_equal(vobs[i], sobs[i])
-    for a in actions:
+        np.testing.assert_array_equal(vobs[i], first[i][0])
+    for a, step in zip(actions, records, strict=True):
         vobs, vrew, vterm, vtrunc, _ = vec.step(a)
-        for i, env in singles.items():
-            if done[i]:
-                o, _ = env.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, _ = env.step(a[i])
-            done[i] = te or tr
+        for i in LANES:
+            o, r, te, tr, _ = step[i]
             np.testing.assert_array_equal(vobs[i], o)
             assert (vrew[i], vterm[i], vtrunc[i]) == (r, te, tr)
         ends += int(vterm.sum() + vtrunc.sum())

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from vector_helpers import next_step_records
 
 import releq_gym
 from releq_gym.envs import ReleqEnv, ReleqVectorEnv
@@ -214,21 +215,16 @@ def test_single_equals_batched_bitwise_across_autoresets(name):
     m = factory().m
     actions = np.random.default_rng(1).uniform(-1.5, 1.5, (100, n_envs, m)).astype(np.float32)
     vec = ReleqVectorEnv(factory(), n_envs, **kw)
-    singles = [ReleqEnv(factory(), **kw) for _ in range(n_envs)]
+    singles = {i: ReleqEnv(factory(), **kw) for i in range(n_envs)}
+    first, records = next_step_records(singles, 10, actions)
     vo, _ = vec.reset(seed=10)
-    for i, e in enumerate(singles):
-        np.testing.assert_array_equal(vo[i], e.reset(seed=10 + i)[0])
-    done = [False] * n_envs
+    for i in singles:
+        np.testing.assert_array_equal(vo[i], first[i][0])
     ends = 0
-    for a in actions:
+    for a, step in zip(actions, records, strict=True):
         vo, vr, vte, vtr, vinfo = vec.step(a)
-        for i, e in enumerate(singles):
-            if done[i]:
-                o, info = e.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, info = e.step(a[i])
-            done[i] = te or tr
+        for i in singles:
+            o, r, te, tr, info = step[i]
             np.testing.assert_array_equal(vo[i], o)
             assert vr[i] == r and vte[i] == te and vtr[i] == tr
             for key in ("g", "xi", "pose_error", "force"):

@@ -55,7 +55,7 @@ def test_autoreset_draws_compiled_or_in_python_agree(env_id):
     for env in envs:
         env.reset(seed=11)
     python_path = envs[1].unwrapped
-    python_path._rng_known[:] = True  # known, address 0: every draw through rng.random()
+    python_path._rng_addresses[:] = 0  # as for another bit generator: every draw by rng.random()
     rng = np.random.default_rng(2)
     resets = 0
     for _ in range(300):

@@ -134,10 +134,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         keys = (*INFO_KEYS, "parameters") if self._randomizer.active else INFO_KEYS
         self._info_keys = (*keys, *("_" + key for key in keys))
         self._rngs: list[np.random.Generator | None] = [None] * n
-        #: Their PCG64 state addresses for the compiled autoreset draws (0: not known yet, or not
-        #: PCG64; ``releq_gym.envs.uniforms``), found at a row's first autoreset after its seeding.
+        #: Their PCG64 state addresses for the compiled autoreset draws (0: not PCG64;
+        #: ``releq_gym.envs.uniforms``), read when a generator is made.
         self._rng_addresses = np.zeros(n, dtype=np.uint64)
-        self._rng_known = np.zeros(n, dtype=np.bool_)
         warm_up()
         self._was_reset = False
 
@@ -248,7 +247,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         for i in np.flatnonzero(mask).tolist():
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
-                self._rng_addresses[i], self._rng_known[i] = 0, False
+                self._rng_addresses[i] = state_address(self._rngs[i])
             rng = self._rngs[i]
             assert rng is not None
             if randomizer.active:
@@ -294,10 +293,6 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 indices = rows.tolist()
                 all_rngs = self._rngs
                 rngs = [all_rngs[i] for i in indices]
-                for k, i in enumerate(indices):
-                    if not self._rng_known[i]:
-                        addresses[k] = self._rng_addresses[i] = state_address(rngs[k])
-                        self._rng_known[i] = True
             if self._randomizer.active and rngs is not None:
                 # the same order of draws as a reset: the parameters, then the initial state
                 for i, rng in zip(indices, rngs, strict=True):

@@ -9,8 +9,9 @@ AVX-512 (its ``prefer-256-bit`` tuning), so that the lane loops of the block int
 Where the host has AVX-512 (``avx512f``), this module sets numba's ``CPU_FEATURES`` to the host's
 features plus ``-prefer-256-bit``. On the 2-core Xeon (Emerald Rapids) of the project's
 measurements (``python -m experiments.perf``, which names the width in its header; README,
-"Performance") the satellite's and the vehicle's batched steps gained 10-25% against a run with
-``RELEQ_VECTOR_BITS=256``; the planar body's difference stayed within the runs' spread.
+"Performance") the satellite's and the vehicle's batched ratios to CartPoleVectorEnv were 15-26%
+higher than in a separate run with ``RELEQ_VECTOR_BITS=256``; the planar body's difference stayed
+within the runs' spread.
 
 * **Numbers do not depend on it.** The kernels are strict IEEE (no fast-math, no contraction of a
   multiply and an add): every lane runs the same operations at either width

@@ -106,7 +106,7 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
 
     Straight-line code: both parts are computed in every lane and the result selected (the
     symmetric part's pivot too), so that the evaluation's loop stays vectorized when the lanes
-    differ (random actions turn about half the vehicles past pi/2). Each lane's value is that of
+    differ (random actions turn many vehicles past pi/2). Each lane's value is that of
     the part its case selects, the same operations in the same order as a branch would do.
     """
     v0, v1, v2 = 0.5 * (R21 - R12), 0.5 * (R02 - R20), 0.5 * (R10 - R01)  # sin(t) a

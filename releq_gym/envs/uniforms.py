@@ -2,8 +2,8 @@
 
 Each sub-environment of a vector environment has its own ``np_random`` (as the environments of a
 ``SyncVectorEnv`` do), so an autoreset of ``k`` rows draws from ``k`` generators. Called from
-Python, ``rng.random(...)`` costs about a microsecond per generator, more than the compiled reset
-of its row. This module takes numpy's documented route for compiled code ("Extending via Numba"
+Python, that is one ``rng.random(...)`` call per generator, which costs more than the compiled
+reset of its row. This module takes numpy's documented route for compiled code ("Extending via Numba"
 in numpy's ``random`` documentation): the bit generator's C function ``next_double`` called on its
 state, the function ``Generator.random`` itself calls for float64. The draws, and the generators'
 states after them, are those of ``rng.random()`` called in the same order, bit for bit
@@ -13,7 +13,7 @@ states after them, are those of ``rng.random()`` called in the same order, bit f
   returns 0 for any other (its next_double is another function), and the caller then draws in
   Python.
 * The compiled function holds the address of numpy's ``next_double`` for PCG64, which differs
-  between processes, so it is compiled in each process (``cache=False``; about half a second)
+  between processes, so it is compiled in each process (``cache=False``)
   instead of being cached on disk: :func:`warm_up`, which the vector environment calls when it is
   made, so that the first autoreset does not pay it (the single environment never does).
 * It bypasses the ``Generator``'s lock: the vector environment is not meant to be stepped while

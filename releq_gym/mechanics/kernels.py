@@ -15,8 +15,8 @@ and stages. Row offsets: :data:`ROWS_3` (SO(3), SE(2): 3-vectors, 3x3 matrices) 
 ``t^2 < 1``, i.e. exact to rounding; no sqrt, sin or cos); a scalar pass afterwards recomputes
 the closed form in the lanes with ``t^2 >= 1`` (none in an environment, whose substep angle is at
 most 1). The pass is entered only when a lane needs it: LLVM if-converts its loop and would
-otherwise call ``sin`` and ``cos`` in every lane of every stage, which cost more than the rest of
-the integrator (the SE(3) integrator ran 3x slower that way).
+otherwise call ``sin`` and ``cos`` in every lane of every stage (a libm call per lane in the hot
+loop; ``experiments.perf``'s breakdown shows what removing it gave).
 
 **Vector width.** On processors with AVX-512 the package has LLVM prefer 512-bit vectors
 (:mod:`releq_gym._numba`; the same numbers at either width).

@@ -187,7 +187,15 @@ def flops_per_step(env_id: str) -> dict[str, int]:
     with _python_kernels():
         _COUNT.update(flops=0, transcendental=0)
         config.task_step_serial.py_func(
-            config.code, *arrays, state, action, obs, active, config.no_model, np.zeros((3, 1))
+            config.code,
+            *arrays,
+            state,
+            action,
+            obs,
+            active,
+            config.no_model,
+            np.zeros((3, 1)),
+            True,
         )
         counts = dict(_COUNT)
     env.close()

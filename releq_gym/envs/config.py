@@ -56,12 +56,14 @@ from .layout import LAYOUT_3, TaskLayout, task_layout
 from .task_kernels import (
     phase_table,
     task_autoreset,
+    task_outputs,
     task_reset,
     task_step_parallel,
     task_step_serial,
 )
 from .task_kernels_se3 import (
     task_autoreset_se3,
+    task_outputs_se3,
     task_reset_se3,
     task_step_se3_parallel,
     task_step_se3_serial,
@@ -204,6 +206,7 @@ class TaskConfig:
     task_step_parallel: Any = field(init=False, repr=False)
     task_reset: Any = field(init=False, repr=False)
     task_autoreset: Any = field(init=False, repr=False)
+    task_outputs: Any = field(init=False, repr=False)
     row_info: Any = field(init=False, repr=False)
     identity_state: np.ndarray = field(init=False, repr=False)
     no_model: np.ndarray = field(init=False, repr=False)
@@ -247,11 +250,13 @@ class TaskConfig:
         if self.code == SE3_CODE:
             self.task_reset = task_reset_se3
             self.task_autoreset = task_autoreset_se3
+            self.task_outputs = task_outputs_se3
             self.task_step_serial = task_step_se3_serial
             self.task_step_parallel = task_step_se3_parallel
         else:
             self.task_reset = task_reset
             self.task_autoreset = task_autoreset
+            self.task_outputs = task_outputs
             self.task_step_serial = task_step_serial
             self.task_step_parallel = task_step_parallel
         self.row_info = make_row_info(lay)
@@ -419,10 +424,22 @@ class TaskConfig:
         active: np.ndarray,
         model: np.ndarray,
         out: np.ndarray,
+        outputs: bool = True,
     ) -> tuple[Any, ...]:
         """The arguments of ``task_step_serial`` for these arrays (``task_step_parallel`` takes
-        the thread count after them)."""
-        return (self.code, self.I, self.Iinv, self.params, state, action, obs, active, model, out)
+        the thread count after them); ``outputs=False``: the step leaves the output columns to
+        :meth:`refresh_outputs`."""
+        return (
+            self.code, self.I, self.Iinv, self.params, state, action, obs, active, model, out,
+            outputs,
+        )  # fmt: skip
+
+    def refresh_outputs(self, state: np.ndarray, action: np.ndarray, model: np.ndarray) -> None:
+        """Compute the output columns of every row of ``state`` from its state and its last
+        action ``action[i]`` (compiled ``task_outputs``): the numbers a step with
+        ``outputs=True`` (or the row's reset, at step 0) would have stored."""
+        M = self.no_model if model.shape[0] == 0 else model
+        self.task_outputs(self.code, self.params, state, action, M)
 
     def reset_rows(
         self,

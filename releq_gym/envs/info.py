@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._numba import nb
 from .layout import (
     COL_COST_FORCE,
     COL_COST_POSE,
@@ -60,8 +61,32 @@ def _fields(table: Iterable[tuple[str, int, tuple[int, ...], str]]) -> tuple[Fie
     )
 
 
+class _Batched:
+    """How :func:`batched_info` builds each field of a layout's table: the columns of the
+    ``"bool"`` and ``"time"`` fields (computed in one compiled pass with the copy) and, per field,
+    where its array comes from."""
+
+    def __init__(self, fields: tuple[Field, ...]) -> None:
+        self.fields = fields
+        self.bool_cols = np.array([f[1] for f in fields if f[3] == "bool"], dtype=np.int64)
+        self.time_cols = np.array([f[1] for f in fields if f[3] == "time"], dtype=np.int64)
+        plan: list[tuple[str, str, Any, tuple[int, ...] | None]] = []
+        bools = times = 0
+        for key, where, shape, kind in fields:
+            if kind == "bool":
+                plan.append((key, "bool", bools, None))
+                bools += 1
+            elif kind == "time":
+                plan.append((key, "time", times, None))
+                times += 1
+            else:  # a view of the copy (reshaped only for matrices)
+                plan.append((key, "view", where, shape if len(shape) > 1 else None))
+        self.plan = tuple(plan)
+
+
 _FIELDS = _fields(INFO_FIELDS)
 _LAYOUT_FIELDS: dict[TaskLayout, tuple[Field, ...]] = {LAYOUT_3: _FIELDS}
+_LAYOUT_BATCHED: dict[TaskLayout, _Batched] = {}
 
 
 def _fields_of(layout: TaskLayout) -> tuple[Field, ...]:
@@ -69,6 +94,32 @@ def _fields_of(layout: TaskLayout) -> tuple[Field, ...]:
     if fields is None:
         fields = _LAYOUT_FIELDS[layout] = _fields(layout.info_fields())
     return fields
+
+
+def _batched_of(layout: TaskLayout) -> _Batched:
+    batched = _LAYOUT_BATCHED.get(layout)
+    if batched is None:
+        batched = _LAYOUT_BATCHED[layout] = _Batched(_fields_of(layout))
+    return batched
+
+
+@nb.njit(cache=True, nogil=True)
+def _snapshot(state, bool_cols, time_cols, dt):  # noqa: ANN001, ANN202
+    """A copy of ``state``, the nonzero tests of its columns ``bool_cols`` and its columns
+    ``time_cols`` times ``dt`` (one row per column), in one compiled call."""
+    rows = state.shape[0]
+    copy = state.copy()
+    bools = np.empty((bool_cols.shape[0], rows), dtype=np.bool_)
+    times = np.empty((time_cols.shape[0], rows))
+    for k in range(bool_cols.shape[0]):
+        c = bool_cols[k]
+        for i in range(rows):
+            bools[k, i] = copy[i, c] != 0.0
+    for k in range(time_cols.shape[0]):
+        c = time_cols[k]
+        for i in range(rows):
+            times[k, i] = copy[i, c] * dt
+    return copy, bools, times
 
 
 class LayoutRowInfo:
@@ -161,9 +212,20 @@ def row_info(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
 def batched_info(
     state: np.ndarray, dt: float, layout: TaskLayout = LAYOUT_3
 ) -> dict[str, np.ndarray]:
-    """The vector environment's ``info``: the same keys, arrays with a leading batch axis."""
-    s = state.copy()
-    return {field[0]: _column(s, dt, field) for field in _fields_of(layout)}
+    """The vector environment's ``info``: the same keys, arrays with a leading batch axis (the
+    values of :func:`_column` on a copy of the state, built with one compiled pass)."""
+    how = _batched_of(layout)
+    s, bools, times = _snapshot(state, how.bool_cols, how.time_cols, float(dt))
+    rows = s.shape[0]
+    info: dict[str, np.ndarray] = {}
+    for key, kind, where, shape in how.plan:
+        if kind == "view":
+            info[key] = s[:, where] if shape is None else s[:, where].reshape(rows, *shape)
+        elif kind == "bool":
+            info[key] = bools[where]
+        else:
+            info[key] = times[where]
+    return info
 
 
 def row_infos(

@@ -70,6 +70,7 @@ __all__ = [
     "gather_reset_rows",
     "scatter_reset_rows",
     "task_autoreset",
+    "task_outputs",
     "task_reset",
     "task_step",
     "task_step_parallel",
@@ -109,7 +110,9 @@ def no_model(width: int = MODEL_WIDTH) -> np.ndarray:
     return np.zeros((0, width))
 
 
-def task_step(code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None):
+def task_step(
+    code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None, outputs=True
+):
     """Advance every active row by one control step of ``action[i]`` (shape ``(N, 2)``).
 
     Returns -1, or the index of the first active row with a non-finite action (then nothing has
@@ -122,10 +125,13 @@ def task_step(code, I, Iinv, P, state, action, obs, active, threads=1, model=Non
     :func:`task_step_parallel`); a row's result does not depend on the thread count, its block or
     its lane. ``out`` (``(3, N)``, optional) receives each stepped row's reward, termination and
     truncation flags (1.0 or 0.0), as contiguous rows the vector environment returns.
+    ``outputs=False`` leaves the output columns of the state (the ``info`` values: force, pose
+    error, speed, costs, reward, flags) as they were: :func:`task_outputs` computes them later
+    from the state and ``action``, the same numbers.
     """
     M = no_model() if model is None else model
     O = np.zeros((3, state.shape[0])) if out is None else out
-    args = (code, I, Iinv, P, state, action, obs, active, M, O)
+    args = (code, I, Iinv, P, state, action, obs, active, M, O, outputs)
     return run_step(task_step_serial, task_step_parallel, args, state.shape[0], threads)
 
 
@@ -139,19 +145,19 @@ def _first_bad_action(action, active):
 
 
 @nb.njit(**_FAST_JIT)
-def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out):
+def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs):
     """:func:`task_step` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
-        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out)
+        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs)
     return -1
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
-def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, threads):
+def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads):
     """:func:`task_step` with the blocks split into ``threads`` contiguous chunks, one per thread
     (numba's ``prange``)."""
     bad = _first_bad_action(action, active)
@@ -161,12 +167,12 @@ def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, thr
     for chunk in nb.prange(threads):
         W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M, out)
+            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
     return -1
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out):
+def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     """One control step of rows ``i0 .. i0 + BLOCK - 1`` (fewer at the end)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[P_SUBSTEPS])
@@ -197,7 +203,7 @@ def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out):
         W[_A * _B + j] = min(max(action[i, 0], -1.0), 1.0)
         W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0)
     _evaluate_lanes(code, P, W, nb_, lanes)
-    _store(P, state, obs, active, i0, nb_, W, True, out)
+    _store(P, state, obs, active, i0, nb_, W, True, out, outputs)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -209,11 +215,11 @@ def _load_task(state, i, W, j, step):
 
 
 @nb.njit(**_JIT, inline="always")
-def _store(P, state, obs, active, i0, nb_, W, stepped, out):
+def _store(P, state, obs, active, i0, nb_, W, stepped, out, outputs):
     """Write lanes ``0 .. nb_ - 1`` back into the active rows ``i0 + j``: the integrated ``g`` and
-    ``xi`` (``stepped``), the step count, force, the outputs, and the observation (its phase clock
-    ``cos``/``sin`` of ``t/2`` computed once per distinct step count)."""
-    mf = P[P_MAX_FORCE]
+    ``xi`` (``stepped``), the step count, the observation (its phase clock ``cos``/``sin`` of
+    ``t/2`` computed once per distinct step count), the step's reward and flags into ``out``
+    (``stepped``), and the output columns (:func:`_store_outputs`) when ``outputs``."""
     last = -1.0
     phase_c, phase_s = 1.0, 0.0
     for j in range(nb_):
@@ -225,27 +231,13 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
                 state[i, k] = W[(_G + k) * _B + j]
             for k in range(3):
                 state[i, COL_XI + k] = W[(_X + k) * _B + j]
-        step = W[_ST * _B + j]
-        state[i, COL_STEP] = step
-        state[i, COL_FORCE] = mf * W[_A * _B + j]
-        state[i, COL_FORCE + 1] = mf * W[(_A + 1) * _B + j]
-        state[i, COL_POSE] = W[_E * _B + j]
-        state[i, COL_POSE + 1] = W[(_E + 1) * _B + j]
-        state[i, COL_SPEED] = W[_SP * _B + j]
-        state[i, COL_TRANSVERSE] = W[_TR * _B + j]
-        state[i, COL_COST_SPEED] = W[_C * _B + j]
-        state[i, COL_COST_TRANSVERSE] = W[(_C + 1) * _B + j]
-        state[i, COL_COST_POSE] = W[(_C + 2) * _B + j]
-        state[i, COL_COST_FORCE] = W[(_C + 3) * _B + j]
-        state[i, COL_REWARD] = W[_RW * _B + j] if stepped else 0.0
-        if stepped:
             out[0, i] = W[_RW * _B + j]
             out[1, i] = W[_DV * _B + j]
             out[2, i] = W[_TC * _B + j]
-        state[i, COL_DIVERGED] = W[_DV * _B + j]
-        state[i, COL_TERMINATED] = W[_DV * _B + j]
-        state[i, COL_TRUNCATED] = W[_TC * _B + j]
-        state[i, COL_PENALTY] = W[_PN * _B + j]
+        step = W[_ST * _B + j]
+        state[i, COL_STEP] = step
+        if outputs:
+            _store_outputs(P, state, i, W, j, stepped)
         if step != last:
             phase_c, phase_s = phase_clock(P, P_PHASE_N, PARAM_WIDTH, step, P[P_DT])
             last = step
@@ -256,6 +248,28 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
         obs[i, 4], obs[i, 5] = phase_c, phase_s
         obs[i, 6] = W[_P * _B + j]
         obs[i, 7] = W[(_P + 1) * _B + j]
+
+
+@nb.njit(**_JIT, inline="always")
+def _store_outputs(P, state, i, W, j, stepped):
+    """The output columns of row ``i`` (force, pose error, speed, transverse velocity, costs,
+    reward, flags, termination charge) from lane ``j``; the reward is 0 unless ``stepped``."""
+    mf = P[P_MAX_FORCE]
+    state[i, COL_FORCE] = mf * W[_A * _B + j]
+    state[i, COL_FORCE + 1] = mf * W[(_A + 1) * _B + j]
+    state[i, COL_POSE] = W[_E * _B + j]
+    state[i, COL_POSE + 1] = W[(_E + 1) * _B + j]
+    state[i, COL_SPEED] = W[_SP * _B + j]
+    state[i, COL_TRANSVERSE] = W[_TR * _B + j]
+    state[i, COL_COST_SPEED] = W[_C * _B + j]
+    state[i, COL_COST_TRANSVERSE] = W[(_C + 1) * _B + j]
+    state[i, COL_COST_POSE] = W[(_C + 2) * _B + j]
+    state[i, COL_COST_FORCE] = W[(_C + 3) * _B + j]
+    state[i, COL_REWARD] = W[_RW * _B + j] if stepped else 0.0
+    state[i, COL_DIVERGED] = W[_DV * _B + j]
+    state[i, COL_TERMINATED] = W[_DV * _B + j]
+    state[i, COL_TRUNCATED] = W[_TC * _B + j]
+    state[i, COL_PENALTY] = W[_PN * _B + j]
 
 
 @nb.njit(**_JIT)
@@ -393,23 +407,50 @@ def task_reset(code, P, state, obs, M):
     mask = np.ones(state.shape[0], dtype=np.bool_)
     lanes = M.shape[0] > 0
     no_out = np.empty((3, 0))
+    no_action = np.empty((0, 2))
+    W = np.empty(_WIDTH * _B)
+    for i0 in range(0, state.shape[0], _B):
+        nb_ = min(_B, state.shape[0] - i0)
+        for j in range(nb_):
+            _load_lane(state, i0 + j, W, j, 0.0, no_action, M, lanes)
+        _evaluate_lanes(code, P, W, nb_, lanes)
+        _store(P, state, obs, mask, i0, nb_, W, False, no_out, True)
+
+
+@nb.njit(**_FAST_JIT)
+def task_outputs(code, P, state, action, M):
+    """Compute the output columns of every row (what :func:`task_step` with ``outputs=False``
+    leaves out) from its ``g``, ``xi``, ``g_ref``, target and step count and its last action
+    ``action[i]`` (none for a row at step 0, freshly reset): the numbers the step or the reset
+    would have stored. The observation is not touched."""
+    lanes = M.shape[0] > 0
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
         for j in range(nb_):
             i = i0 + j
-            for r in range(3):
-                W[(_X + r) * _B + j] = state[i, COL_XI + r]
-                for c in range(3):
-                    W[(_G + 3 * r + c) * _B + j] = state[i, 3 * r + c]
-            _load_task(state, i, W, j, 0.0)
-            W[_A * _B + j] = 0.0
-            W[(_A + 1) * _B + j] = 0.0
-            if lanes:
-                for r in range(3):
-                    W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
+            _load_lane(state, i, W, j, state[i, COL_STEP], action, M, lanes)
         _evaluate_lanes(code, P, W, nb_, lanes)
-        _store(P, state, obs, mask, i0, nb_, W, False, no_out)
+        for j in range(nb_):
+            i = i0 + j
+            _store_outputs(P, state, i, W, j, state[i, COL_STEP] > 0.0)
+
+
+@nb.njit(**_JIT, inline="always")
+def _load_lane(state, i, W, j, step, action, M, lanes):
+    """Lane ``j`` of an evaluation of row ``i`` at the step count ``step``: ``g``, ``xi``, the
+    task's inputs and the clipped ``action[i]`` (0 at step 0: a reset has no force)."""
+    for r in range(3):
+        W[(_X + r) * _B + j] = state[i, COL_XI + r]
+        for c in range(3):
+            W[(_G + 3 * r + c) * _B + j] = state[i, 3 * r + c]
+    _load_task(state, i, W, j, step)
+    stepped = step > 0.0
+    W[_A * _B + j] = min(max(action[i, 0], -1.0), 1.0) if stepped else 0.0
+    W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0) if stepped else 0.0
+    if lanes:
+        for r in range(3):
+            W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
 
 
 @nb.njit(**_FAST_JIT)

@@ -32,6 +32,7 @@ from .threads import run_step
 __all__ = [
     "LAYOUT",
     "task_autoreset_se3",
+    "task_outputs_se3",
     "task_reset_se3",
     "task_step_se3",
     "task_step_se3_parallel",
@@ -137,12 +138,14 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     )
 
 
-def task_step_se3(code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None):
+def task_step_se3(
+    code, I, Iinv, P, state, action, obs, active, threads=1, model=None, out=None, outputs=True
+):
     """:func:`releq_gym.envs.task_kernels.task_step` for SE(3) (``action`` of shape ``(N, 5)``;
     ``code`` is accepted for the common signature and must be SE(3)'s)."""
     M = np.zeros((0, LAYOUT.model_width)) if model is None else model
     O = np.zeros((3, state.shape[0])) if out is None else out
-    args = (code, I, Iinv, P, state, action, obs, active, M, O)
+    args = (code, I, Iinv, P, state, action, obs, active, M, O, outputs)
     return run_step(task_step_se3_serial, task_step_se3_parallel, args, state.shape[0], threads)
 
 
@@ -157,19 +160,19 @@ def _first_bad_action(action, active):
 
 
 @nb.njit(**_FAST_JIT)
-def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out):
+def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs):
     """:func:`task_step_se3` on the calling thread."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
-        _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out)
+        _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs)
     return -1
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
-def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out, threads):
+def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads):
     """:func:`task_step_se3` over ``threads`` threads (contiguous chunks of blocks)."""
     bad = _first_bad_action(action, active)
     if bad >= 0:
@@ -178,7 +181,7 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out,
     for chunk in nb.prange(threads):
         W = np.empty(_WIDTH * _B)
         for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out)
+            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
     return -1
 
 
@@ -203,7 +206,7 @@ def _load_task(state, i, W, j, step):
 
 
 @nb.njit(**_JIT, inline="always")
-def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out):
+def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     """One control step of the rows of block ``i0`` (see ``task_kernels._step_block``)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[_P_SUBSTEPS])
@@ -241,13 +244,12 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out):
         for k in range(5):
             W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
     _evaluate_lanes(P, W, nb_, lanes)
-    _store(P, state, obs, active, i0, nb_, W, True, out)
+    _store(P, state, obs, active, i0, nb_, W, True, out, outputs)
 
 
 @nb.njit(**_JIT, inline="always")
-def _store(P, state, obs, active, i0, nb_, W, stepped, out):
+def _store(P, state, obs, active, i0, nb_, W, stepped, out, outputs):
     """Write lanes back into the active rows (see ``task_kernels._store``)."""
-    mf = P[_P_MAX_FORCE]
     last = -1.0
     phase_c, phase_s = 1.0, 0.0
     for j in range(nb_):
@@ -261,24 +263,13 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
                 state[i, 4 * r + 3] = W[(_WG + 9 + r) * _B + j]
             for r in range(6):
                 state[i, _XI + r] = W[(_WX + r) * _B + j]
-        step = W[_ST * _B + j]
-        state[i, _STEP] = step
-        for k in range(5):
-            state[i, _FORCE + k] = mf * W[(_A + k) * _B + j]
-            state[i, _POSE + k] = W[(_E + k) * _B + j]
-        state[i, _SPEED] = W[_SP * _B + j]
-        state[i, _TRANSVERSE] = W[_TR * _B + j]
-        for k in range(4):
-            state[i, _COST + k] = W[(_C + k) * _B + j]
-        state[i, _REWARD] = W[_RW * _B + j] if stepped else 0.0
-        if stepped:
             out[0, i] = W[_RW * _B + j]
             out[1, i] = W[_DV * _B + j]
             out[2, i] = W[_TC * _B + j]
-        state[i, _DIVERGED] = W[_DV * _B + j]
-        state[i, _TERMINATED] = W[_DV * _B + j]
-        state[i, _TRUNCATED] = W[_TC * _B + j]
-        state[i, _PENALTY] = W[_PN * _B + j]
+        step = W[_ST * _B + j]
+        state[i, _STEP] = step
+        if outputs:
+            _store_outputs(P, state, i, W, j, stepped)
         if step != last:
             phase_c, phase_s = phase_clock(P, _P_PHASE_N, _PARAM_WIDTH, step, P[_P_DT])
             last = step
@@ -288,6 +279,24 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out):
         obs[i, 7], obs[i, 8] = phase_c, phase_s
         for r in range(5):
             obs[i, 9 + r] = W[(_P + r) * _B + j]
+
+
+@nb.njit(**_JIT, inline="always")
+def _store_outputs(P, state, i, W, j, stepped):
+    """The output columns of row ``i`` from lane ``j`` (see ``task_kernels._store_outputs``)."""
+    mf = P[_P_MAX_FORCE]
+    for k in range(5):
+        state[i, _FORCE + k] = mf * W[(_A + k) * _B + j]
+        state[i, _POSE + k] = W[(_E + k) * _B + j]
+    state[i, _SPEED] = W[_SP * _B + j]
+    state[i, _TRANSVERSE] = W[_TR * _B + j]
+    for k in range(4):
+        state[i, _COST + k] = W[(_C + k) * _B + j]
+    state[i, _REWARD] = W[_RW * _B + j] if stepped else 0.0
+    state[i, _DIVERGED] = W[_DV * _B + j]
+    state[i, _TERMINATED] = W[_DV * _B + j]
+    state[i, _TRUNCATED] = W[_TC * _B + j]
+    state[i, _PENALTY] = W[_PN * _B + j]
 
 
 @nb.njit(**_JIT, inline="always")
@@ -435,20 +444,43 @@ def task_reset_se3(code, P, state, obs, M):
     mask = np.ones(state.shape[0], dtype=np.bool_)
     lanes = M.shape[0] > 0
     no_out = np.empty((3, 0))
+    no_action = np.empty((0, 5))
+    W = np.empty(_WIDTH * _B)
+    for i0 in range(0, state.shape[0], _B):
+        nb_ = min(_B, state.shape[0] - i0)
+        for j in range(nb_):
+            _load_lane(state, i0 + j, W, j, 0.0, no_action, M, lanes)
+        _evaluate_lanes(P, W, nb_, lanes)
+        _store(P, state, obs, mask, i0, nb_, W, False, no_out, True)
+
+
+@nb.njit(**_FAST_JIT)
+def task_outputs_se3(code, P, state, action, M):
+    """:func:`releq_gym.envs.task_kernels.task_outputs` for SE(3)."""
+    lanes = M.shape[0] > 0
     W = np.empty(_WIDTH * _B)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
         for j in range(nb_):
             i = i0 + j
-            _load_state(state, i, W, j)
-            _load_task(state, i, W, j, 0.0)
-            for k in range(5):
-                W[(_A + k) * _B + j] = 0.0
-            if lanes:
-                for r in range(6):
-                    W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
+            _load_lane(state, i, W, j, state[i, _STEP], action, M, lanes)
         _evaluate_lanes(P, W, nb_, lanes)
-        _store(P, state, obs, mask, i0, nb_, W, False, no_out)
+        for j in range(nb_):
+            i = i0 + j
+            _store_outputs(P, state, i, W, j, state[i, _STEP] > 0.0)
+
+
+@nb.njit(**_JIT, inline="always")
+def _load_lane(state, i, W, j, step, action, M, lanes):
+    """Lane ``j`` of an evaluation of row ``i`` (see ``task_kernels._load_lane``)."""
+    _load_state(state, i, W, j)
+    _load_task(state, i, W, j, step)
+    stepped = step > 0.0
+    for k in range(5):
+        W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0) if stepped else 0.0
+    if lanes:
+        for r in range(6):
+            W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
 
 
 @nb.njit(**_FAST_JIT)

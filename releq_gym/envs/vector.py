@@ -118,7 +118,14 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self._state = np.zeros((n, lay.state_width))
         self._state[:, lay.col_g : lay.col_step] = self._config.identity_state
         self._obs = np.zeros((n, lay.obs_dim), dtype=np.float32)
+        #: The last step's actions (what the output columns are computed from) and the buffer
+        #: the next step's are copied into (the two swap when a step succeeds).
         self._actions = np.zeros((n, system.m))
+        self._next_actions = np.zeros((n, system.m))
+        #: The output columns of the state (the ``info`` values) are left to the first read after
+        #: a step (``_outputs_stale``) unless ``info="full"`` or the last step's were read.
+        self._outputs_stale = False
+        self._outputs_read = False
         self._autoreset = np.zeros(n, dtype=np.bool_)
         #: The last step's rewards, terminations and truncations (1.0 / 0.0), written by the kernel.
         self._out = np.zeros((3, n))
@@ -132,7 +139,8 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             [{} for _ in range(n)] if self._randomizer.active else []
         )
         keys = (*INFO_KEYS, "parameters") if self._randomizer.active else INFO_KEYS
-        self._info_keys = (*keys, *("_" + key for key in keys))
+        self._mask_keys = tuple("_" + key for key in keys)
+        self._info_keys = (*keys, *self._mask_keys)
         self._rngs: list[np.random.Generator | None] = [None] * n
         #: Their PCG64 state addresses for the compiled autoreset draws (0: not PCG64;
         #: ``releq_gym.envs.uniforms``), read when a generator is made.
@@ -177,10 +185,19 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         """The latest full state of every sub-environment as batched ``info`` arrays (copies)."""
         if not self._was_reset:
             raise RuntimeError("call reset() before controller_state()")
-        info: dict[str, Any] = batched_info(self._state, self._config.dt, self._layout)
+        info: dict[str, Any] = batched_info(self._current_state(), self._config.dt, self._layout)
         if self._randomizer.active:
             info["parameters"] = batched_parameters(self._drawn)
         return info
+
+    def _current_state(self) -> np.ndarray:
+        """The state with its output columns computed (by ``TaskConfig.refresh_outputs`` if the
+        last step left them; the same numbers it would have stored)."""
+        if self._outputs_stale:
+            self._config.refresh_outputs(self._state, self._actions, self._model)
+            self._outputs_stale = False
+        self._outputs_read = True
+        return self._state
 
     def info_dicts(
         self, indices: list[int] | None = None, keys: Any = None
@@ -193,7 +210,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         with_parameters = self._randomizer.active and (wanted is None or "parameters" in wanted)
         if wanted is not None and self._randomizer.active:
             wanted = [key for key in wanted if key != "parameters"]
-        dicts = row_infos(self._state, self._config.dt, indices, wanted, self._layout)
+        dicts = row_infos(self._current_state(), self._config.dt, indices, wanted, self._layout)
         if with_parameters:
             rows = range(self.num_envs) if indices is None else indices
             for d, i in zip(dicts, rows, strict=True):
@@ -256,6 +273,8 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             c.sample_reset(rng, parsed, self._state[i])
         self.info_generation += 1
         c.reset_rows(self._state, self._obs, mask, self._model)
+        if mask is self._all or mask.all():
+            self._outputs_stale = False  # every row's outputs were just computed
         self._autoreset[mask] = False
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
@@ -265,19 +284,22 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._was_reset:
             raise RuntimeError("call reset() before step()")
-        buffer = self._actions
+        buffer = self._next_actions
         if type(actions) is not np.ndarray or actions.shape != buffer.shape:
             actions = self._coerce_actions(actions)
         buffer[...] = actions
         c = self._config
         auto = self._autoreset
-        resetting = bool(auto.any())
+        resetting = np.count_nonzero(auto) > 0
         active = ~auto if resetting else self._all
         self.info_generation += 1
+        # the output columns: stored by the step if they are likely to be read, else computed
+        # from the state and these actions on their first read (the same numbers)
+        outputs = self._outputs_read or self.info_mode == "full"
         bad = self.thread_policy.run(
             c.task_step_serial,
             c.task_step_parallel,
-            c.step_args(self._state, buffer, self._obs, active, self._model, self._out),
+            c.step_args(self._state, buffer, self._obs, active, self._model, self._out, outputs),
             self.num_envs,
             self.num_threads,
         )
@@ -285,6 +307,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             raise ValueError(
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
             )
+        self._actions, self._next_actions = buffer, self._actions
+        self._outputs_stale = not outputs
+        self._outputs_read = False
         if resetting:
             rows = np.flatnonzero(auto)
             addresses = self._rng_addresses[rows]
@@ -301,17 +326,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             # the reset rows' step: reward 0, both flags False (written into self._out)
             c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out, addresses)
         out = self._out
-        terminated = out[1] != 0.0
-        truncated = out[2] != 0.0
-        rewards = out[0].copy()
+        terminated, truncated = out[1:] != 0.0
         np.logical_or(terminated, truncated, out=self._autoreset)
-        return (
-            self._obs.copy(),
-            rewards,
-            terminated,
-            truncated,
-            self._info(self._all),
-        )
+        return self._obs.copy(), out[0].copy(), terminated, truncated, self._info(self._all)
 
     def _coerce_actions(self, actions: Any) -> np.ndarray:
         try:
@@ -334,13 +351,10 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         return self._full_info(mask)
 
     def _full_info(self, mask: np.ndarray) -> dict[str, Any]:
-        info: dict[str, Any] = batched_info(self._state, self._config.dt, self._layout)
-        masks = mask.copy()
-        for key in INFO_KEYS:
-            info["_" + key] = masks
+        info: dict[str, Any] = batched_info(self._current_state(), self._config.dt, self._layout)
         if self._randomizer.active:
             info["parameters"] = batched_parameters(self._drawn)
-            info["_parameters"] = masks
+        info.update(dict.fromkeys(self._mask_keys, mask.copy()))  # in the order of _info_keys
         return info
 
     def close_extras(self, **kwargs: Any) -> None:

@@ -50,13 +50,13 @@ def _spied(env, calls):
     native = env.unwrapped
     native.thread_policy = threads.AdaptiveThreads(adaptive=False)
     config = native._config
-    kernel = config.task_step_parallel
+    kernel = config.vector_step_parallel
 
     def spy(*args):
         calls.append(args[-1])
         return kernel(*args)
 
-    config.task_step_parallel = spy
+    config.vector_step_parallel = spy
     return env
 
 

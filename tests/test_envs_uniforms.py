@@ -9,7 +9,7 @@ import pytest
 from gymnasium.utils import seeding
 
 import releq_gym
-from releq_gym.envs.uniforms import draw_pairs, state_address
+from releq_gym.envs.uniforms import NEXT_DOUBLE, draw_pairs, draw_rows, state_address
 
 
 def _twins(count: int, seed: int) -> tuple[list[np.random.Generator], list[np.random.Generator]]:
@@ -37,6 +37,18 @@ def test_draws_and_states_equal_the_generators_own():
     assert [rng.integers(1 << 40) for rng in rngs] == [twin.integers(1 << 40) for twin in twins]
 
 
+def test_draw_rows_draws_only_the_rows_named():
+    """``draw_rows`` on a subset of rows (what the compiled autoreset draws): those generators
+    advance by two draws each, in the order given, and no other generator moves."""
+    rngs, twins = _twins(20, 9)
+    addresses = np.array([state_address(rng) for rng in rngs], dtype=np.uint64)
+    rows = np.array([3, 4, 11, 19])
+    out = np.full((rows.size, 2), np.nan)
+    draw_rows(NEXT_DOUBLE, addresses, rows, out)
+    assert np.array_equal(out, np.array([twins[i].random(2) for i in rows]))
+    assert [rng.random() for rng in rngs] == [twin.random() for twin in twins]
+
+
 @pytest.mark.parametrize("bit_generator", [np.random.MT19937, np.random.Philox, np.random.SFC64])
 def test_other_bit_generators_are_left_to_python(bit_generator):
     assert state_address(np.random.Generator(bit_generator(0))) == 0
@@ -55,7 +67,9 @@ def test_autoreset_draws_compiled_or_in_python_agree(env_id):
     for env in envs:
         env.reset(seed=11)
     python_path = envs[1].unwrapped
-    python_path._rng_addresses[:] = 0  # as for another bit generator: every draw by rng.random()
+    # as for another bit generator: no state addresses, every draw by rng.random() in Python
+    python_path._rng_addresses[:] = 0
+    python_path._function = np.uint64(0)
     rng = np.random.default_rng(2)
     resets = 0
     for _ in range(300):

@@ -104,14 +104,10 @@ def test_quick_run_end_to_end(tmp_path):
     assert set(parts) == set(ids)
     for row in parts.values():  # the parts add up, each is a positive time
         assert row["step_ns"] > 0 and row["kernel_ns"] > 0 and row["integrator_ns"] > 0
-        assert row["evaluation_ns"] > 0
-        assert row["rows_ns"] + row["integrator_ns"] + row["evaluation_ns"] == pytest.approx(
-            row["kernel_ns"]
-        )
-        assert row["autoreset_ns"] >= 0
-        assert row["python_ns"] + row["kernel_ns"] + row["autoreset_ns"] == pytest.approx(
-            row["step_ns"]
-        )
+        assert row["evaluation_ns"] > 0 and row["autoreset_ns"] > 0
+        inside = row["rows_ns"] + row["integrator_ns"] + row["evaluation_ns"] + row["autoreset_ns"]
+        assert inside == pytest.approx(row["kernel_ns"])  # the autoresets are inside the kernel
+        assert row["python_ns"] + row["kernel_ns"] == pytest.approx(row["step_ns"])
     assert "Machine:" in markdown
 
 

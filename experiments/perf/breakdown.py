@@ -1,21 +1,23 @@
-"""Where a batched step's time goes: integrator, task evaluation, row traffic, autoresets, Python.
+"""Where a batched step's time goes: integrator, task evaluation, autoresets, row traffic, Python.
 
 For each id at ``N`` sub-environments on one thread (random actions, autoresets included):
 
 * ``step``: ``envs.step(actions)``, the median over repeats of ``calls`` steps;
-* ``kernel`` and ``autoreset``: the time spent inside the compiled task step
-  (``TaskConfig.task_step_serial``) and inside ``TaskConfig.autoreset`` (the per-row draws and
-  the compiled reset of the rows that ended) during those same steps, timed around each call;
+* ``kernel``: the time spent inside the compiled vector step
+  (``TaskConfig.vector_step_serial``: the task step, the autoresets and the flags) during those
+  same steps, timed around each call;
 * ``integrator``: the block integrator (:func:`releq_gym.mechanics.kernels.integrate_block`,
   ``integrate_block_se3``) once on each of ``N / BLOCK`` blocks loaded with the live state's
   velocities and one action's force, from compiled code as the kernel calls it (no Python
   dispatch per block), the blocks restored before each repeat so that no system drifts;
-* ``evaluation``: the lane-wise task evaluation of ``N / BLOCK`` blocks, likewise.
+* ``evaluation``: the lane-wise task evaluation of ``N / BLOCK`` blocks, likewise;
+* ``autoreset``: the draws and the compiled reset of as many rows as the timed steps reset on
+  average, from compiled code (on a copy of the state; the draws advance the live generators).
 
-``rows`` = kernel - integrator - evaluation is the task's own loads and stores (``g_ref``,
-target, actions in; the outputs and the observation out) and the phase clock; ``python`` =
-step - kernel - autoreset is the Python side of ``step`` (the action copy, the thread policy,
-the returned arrays, ``info``).
+``rows`` = kernel - integrator - evaluation - autoreset is the task's own loads and stores
+(``g``, ``xi``, ``g_ref``, target, actions in; the outputs and the observation out), the phase
+clock and the flags; ``python`` = step - kernel is the Python side of ``step`` (the action copy,
+the thread policy, the returned arrays, ``info``).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numba as nb
 import numpy as np
 
 from releq_gym.envs import task_kernels, task_kernels_se3
+from releq_gym.envs.uniforms import NEXT_DOUBLE, draw_rows
 from releq_gym.mechanics.kernels import BLOCK, integrate_block, integrate_block_se3
 
 __all__ = ["breakdown"]
@@ -50,6 +53,17 @@ def _evaluate_blocks(code, se3, P, blocks):  # noqa: ANN001, ANN202
             task_kernels_se3._evaluate_lanes(P, blocks[b], BLOCK, False)
         else:
             task_kernels._evaluate_lanes(code, P, blocks[b], BLOCK, False)
+
+
+@nb.njit(cache=True)
+def _autoresets(se3, P, state, obs, M, rows, ranges, out, function, addresses, calls):  # noqa: ANN001, ANN202
+    u = np.empty((rows.shape[0], 2))
+    for _ in range(calls):
+        draw_rows(function, addresses, rows, u)
+        if se3:
+            task_kernels_se3.task_autoreset_se3(2, P, state, obs, M, rows, u, ranges, out)
+        else:
+            task_kernels.task_autoreset(0, P, state, obs, M, rows, u, ranges, out)
 
 
 def _median_ns(
@@ -140,37 +154,49 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
     def restart() -> None:
         np.copyto(stack, stack0)
 
-    # the step, with the kernel's and the autoresets' shares timed inside the same calls
-    kernel, autoreset = _Timed(config.task_step_serial), _Timed(config.autoreset)
-    config.task_step_serial, config.autoreset = kernel, autoreset
+    # the step, with the kernel's share timed inside the same calls
+    kernel = _Timed(config.vector_step_serial)
+    config.vector_step_serial = kernel
+    resets = 0
     try:
-        step_samples, kernel_samples, reset_samples = [], [], []
+        step_samples, kernel_samples = [], []
         env.step(actions[0])
         index = 0
         for _ in range(repeats):
-            kernel.seconds = autoreset.seconds = 0.0
+            kernel.seconds = 0.0
             start = time.perf_counter()
             for _ in range(calls):
                 env.step(actions[index % 8])
+                resets += native._resets
                 index += 1
             scale = 1e9 / calls / num_envs
             step_samples.append((time.perf_counter() - start) * scale)
             kernel_samples.append(kernel.seconds * scale)
-            reset_samples.append(autoreset.seconds * scale)
     finally:
-        config.task_step_serial, config.autoreset = kernel.function, autoreset.function
+        config.vector_step_serial = kernel.function
+    # as many rows as a step resets on average (those due after a step, counted over the steps)
+    count = max(1, round(resets / (repeats * calls)))
+    reset_rows = np.sort(np.random.default_rng(0).choice(num_envs, count, replace=False))
+    copies = (state.copy(), native._obs.copy(), native._model, native._out.copy())
+
+    def autoresets() -> None:
+        _autoresets(
+            se3, config.params, copies[0], copies[1], copies[2], reset_rows, config.reset_ranges,
+            copies[3], NEXT_DOUBLE, native._rng_addresses, calls,
+        )  # fmt: skip
+
     ns = {
         "step": float(statistics.median(step_samples)),
         "kernel": float(statistics.median(kernel_samples)),
-        "autoreset": float(statistics.median(reset_samples)),
         "integrator": _median_ns(integrator, num_envs, 3 * repeats, 1, restart),
         "evaluation": _median_ns(evaluation, num_envs, repeats, calls),
+        "autoreset": _median_ns(autoresets, num_envs * calls, repeats, 1),
     }
     env.close()
     return {
         "env_id": env_id,
         "num_envs": num_envs,
         **{f"{name}_ns": value for name, value in ns.items()},
-        "rows_ns": ns["kernel"] - ns["integrator"] - ns["evaluation"],
-        "python_ns": ns["step"] - ns["kernel"] - ns["autoreset"],
+        "rows_ns": ns["kernel"] - ns["integrator"] - ns["evaluation"] - ns["autoreset"],
+        "python_ns": ns["step"] - ns["kernel"],
     }

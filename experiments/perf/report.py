@@ -134,7 +134,8 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
     )
     out.append(
         (
-            "(b') Where a batched step's time goes (one thread, ns per env-step; "
+            "(b') Where a batched step's time goes (one thread, ns per env-step; step = kernel + "
+            "Python, kernel = integrator + evaluation + autoreset + rows; "
             "experiments.perf.breakdown)",
             [
                 "env",
@@ -143,8 +144,8 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
                 "kernel",
                 "integrator",
                 "evaluation",
-                "rows",
                 "autoreset",
+                "rows",
                 "Python",
             ],
             [
@@ -158,8 +159,8 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
                             "kernel_ns",
                             "integrator_ns",
                             "evaluation_ns",
-                            "rows_ns",
                             "autoreset_ns",
+                            "rows_ns",
                             "python_ns",
                         )
                     ),  # fmt: skip

@@ -69,6 +69,7 @@ from .task_kernels_se3 import (
     task_step_se3_serial,
 )
 from .uniforms import draw_pairs
+from .vector_kernels import vector_step_parallel, vector_step_serial
 
 __all__ = [
     "ACCURATE_SUBSTEPS",
@@ -207,6 +208,8 @@ class TaskConfig:
     task_reset: Any = field(init=False, repr=False)
     task_autoreset: Any = field(init=False, repr=False)
     task_outputs: Any = field(init=False, repr=False)
+    vector_step_serial: Any = field(init=False, repr=False)
+    vector_step_parallel: Any = field(init=False, repr=False)
     row_info: Any = field(init=False, repr=False)
     identity_state: np.ndarray = field(init=False, repr=False)
     no_model: np.ndarray = field(init=False, repr=False)
@@ -259,6 +262,9 @@ class TaskConfig:
             self.task_outputs = task_outputs
             self.task_step_serial = task_step_serial
             self.task_step_parallel = task_step_parallel
+        # the vector environment's whole step (task step, autoresets, flags; any group)
+        self.vector_step_serial = vector_step_serial
+        self.vector_step_parallel = vector_step_parallel
         self.row_info = make_row_info(lay)
         self.no_model = np.zeros((0, lay.model_width))
         n, m = s.n, s.m

@@ -27,7 +27,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar
 
 from .._numba import numba
 from ..validation import positive_int
@@ -49,6 +49,9 @@ PARALLEL_MIN_ROWS = 256
 
 _LOCK = threading.Lock()
 _POOL_PID: list[int] = []  # the process that started numba's thread pool, once it has
+
+
+R = TypeVar("R")
 
 
 def max_threads() -> int:
@@ -74,12 +77,12 @@ def resolve_threads(value: Any = None) -> int:
 
 
 def run_step(
-    serial: Callable[..., int],
-    parallel: Callable[..., int],
+    serial: Callable[..., R],
+    parallel: Callable[..., R],
     args: tuple[Any, ...],
     rows: int,
     threads: int,
-) -> int:
+) -> R:
     """``parallel(*args, threads)`` when threads pay and are safe, else ``serial(*args)``."""
     if _parallel_allowed(rows, threads):
         pid = os.getpid()
@@ -132,12 +135,12 @@ class AdaptiveThreads:
 
     def run(
         self,
-        serial: Callable[..., int],
-        parallel: Callable[..., int],
+        serial: Callable[..., R],
+        parallel: Callable[..., R],
         args: tuple[Any, ...],
         rows: int,
         threads: int,
-    ) -> int:
+    ) -> R:
         """``serial(*args)`` or ``run_step(serial, parallel, args, rows, threads)``."""
         if not _parallel_allowed(rows, threads):
             return serial(*args)

@@ -12,10 +12,9 @@ states after them, are those of ``rng.random()`` called in the same order, bit f
 * Only PCG64, the bit generator of ``gymnasium.utils.seeding.np_random``: :func:`state_address`
   returns 0 for any other (its next_double is another function), and the caller then draws in
   Python.
-* The compiled function holds the address of numpy's ``next_double`` for PCG64, which differs
-  between processes, so it is compiled in each process (``cache=False``)
-  instead of being cached on disk: :func:`warm_up`, which the vector environment calls when it is
-  made, so that the first autoreset does not pay it (the single environment never does).
+* The address of numpy's ``next_double`` for PCG64 differs between processes, so it is not
+  compiled in: the compiled code takes it as an argument (:data:`NEXT_DOUBLE`) and calls through
+  it (:func:`call_double`), and can be cached on disk like every other kernel.
 * It bypasses the ``Generator``'s lock: the vector environment is not meant to be stepped while
   another thread draws from one of its sub-environments' generators.
 """
@@ -25,10 +24,13 @@ from __future__ import annotations
 import ctypes
 
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 from .._numba import nb
 
-__all__ = ["draw_pairs", "state_address", "warm_up"]
+__all__ = ["NEXT_DOUBLE", "call_double", "draw_pairs", "draw_rows", "state_address"]
 
 _CAPSULE_POINTER = ctypes.pythonapi.PyCapsule_GetPointer
 _CAPSULE_POINTER.restype = ctypes.c_void_p
@@ -45,30 +47,45 @@ def _bitgen_words(bit_generator: np.random.BitGenerator) -> tuple[int, int]:
     return words[0] or 0, words[3] or 0
 
 
-_NEXT_DOUBLE_ADDRESS = _bitgen_words(np.random.PCG64())[1]
-# the same C function, typed to take the state's address as an integer (numba calls it directly)
-_NEXT_DOUBLE = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_uint64)(_NEXT_DOUBLE_ADDRESS)
+#: The address of numpy's C function ``double next_double(void *state)`` for PCG64 in this
+#: process (the ``function`` argument of :func:`draw_rows` and the vector kernels).
+NEXT_DOUBLE = np.uint64(_bitgen_words(np.random.PCG64())[1])
 
 
 def state_address(rng: np.random.Generator) -> int:
-    """The address of ``rng``'s PCG64 state for :func:`draw_pairs`, or 0 when its bit generator is
+    """The address of ``rng``'s PCG64 state for :func:`draw_rows`, or 0 when its bit generator is
     not PCG64 (then draw with ``rng`` itself). ``rng`` must stay alive while the address is used
     (the vector environment holds its generators)."""
     state, next_double = _bitgen_words(rng.bit_generator)
-    return state if next_double == _NEXT_DOUBLE_ADDRESS else 0
+    return state if next_double == int(NEXT_DOUBLE) else 0
 
 
-@nb.njit(cache=False, nogil=True)
-def draw_pairs(addresses, out):  # noqa: ANN001, ANN201
-    """``out[k] = (rng_k.random(), rng_k.random())`` for the generators whose state addresses
-    (:func:`state_address`, all nonzero) are ``addresses[k]``, in order."""
-    for k in range(addresses.shape[0]):
-        address = addresses[k]
-        out[k, 0] = _NEXT_DOUBLE(address)
-        out[k, 1] = _NEXT_DOUBLE(address)
+@intrinsic
+def call_double(typingctx, function, state):  # noqa: ANN001, ANN201, ARG001
+    """``function(state)`` in compiled code: a call through the address ``function`` (uint64) of
+    a C function ``double f(void *)``, with the address ``state`` (uint64) as its argument."""
+    signature = types.float64(types.uint64, types.uint64)
+
+    def codegen(context, builder, sig, args):  # noqa: ANN001, ANN202, ARG001
+        fnty = ir.FunctionType(ir.DoubleType(), [ir.IntType(64)])
+        pointer = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(pointer, [args[1]])
+
+    return signature, codegen
 
 
-def warm_up() -> None:
-    """Compile :func:`draw_pairs` for the vector environment's argument types, once per
-    process."""
-    draw_pairs(np.zeros(0, dtype=np.uint64), np.zeros((0, 2)))
+@nb.njit(cache=True, nogil=True)
+def draw_rows(function, addresses, rows, out):  # noqa: ANN001, ANN201
+    """``out[k] = (rng.random(), rng.random())`` for the generator of row ``rows[k]``, whose state
+    address (:func:`state_address`, nonzero) is ``addresses[rows[k]]``, in order; ``function``
+    is :data:`NEXT_DOUBLE`."""
+    for k in range(rows.shape[0]):
+        address = addresses[rows[k]]
+        out[k, 0] = call_double(function, address)  # type: ignore[call-arg]
+        out[k, 1] = call_double(function, address)
+
+
+def draw_pairs(addresses: np.ndarray, out: np.ndarray) -> None:
+    """``out[k] = (rng_k.random(), rng_k.random())`` for the generators whose state addresses are
+    ``addresses[k]`` (all nonzero), in order (:func:`draw_rows` of every row)."""
+    draw_rows(NEXT_DOUBLE, addresses, np.arange(addresses.shape[0]), out)

@@ -53,7 +53,7 @@ from .info import LazyInfo, batched_info, row_infos
 from .layout import INFO_KEYS
 from .randomize import ParameterRandomizer, batched_parameters
 from .threads import AdaptiveThreads, resolve_threads
-from .uniforms import state_address, warm_up
+from .uniforms import NEXT_DOUBLE, state_address
 
 #: The values of the ``info`` keyword.
 INFO_MODES = ("lazy", "full", "none")
@@ -145,7 +145,11 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         #: Their PCG64 state addresses for the compiled autoreset draws (0: not PCG64;
         #: ``releq_gym.envs.uniforms``), read when a generator is made.
         self._rng_addresses = np.zeros(n, dtype=np.uint64)
-        warm_up()
+        #: ``NEXT_DOUBLE`` when the compiled step draws the autoresets itself (every generator
+        #: PCG64, no parameters or perturbation drawn), else 0 (drawn in Python).
+        self._function = np.uint64(0)
+        #: The rows due for an autoreset at the next step (those that ended at the last).
+        self._resets = 0
         self._was_reset = False
 
     # ------------------------------------------------------------------ attributes
@@ -276,6 +280,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         if mask is self._all or mask.all():
             self._outputs_stale = False  # every row's outputs were just computed
         self._autoreset[mask] = False
+        self._resets = int(np.count_nonzero(self._autoreset))
+        compiled = not randomizer.active and c.perturbation == 0.0 and self._rng_addresses.all()
+        self._function = NEXT_DOUBLE if compiled else np.uint64(0)
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
 
@@ -289,20 +296,26 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             actions = self._coerce_actions(actions)
         buffer[...] = actions
         c = self._config
-        auto = self._autoreset
-        resetting = np.count_nonzero(auto) > 0
-        active = ~auto if resetting else self._all
+        n = self.num_envs
+        # rows due for an autoreset that Python draws for (see the fallback below)
+        rows = self._autoreset.nonzero()[0] if self._resets and not self._function else None
         self.info_generation += 1
         # the output columns: stored by the step if they are likely to be read, else computed
         # from the state and these actions on their first read (the same numbers)
         outputs = self._outputs_read or self.info_mode == "full"
-        bad = self.thread_policy.run(
-            c.task_step_serial,
-            c.task_step_parallel,
-            c.step_args(self._state, buffer, self._obs, active, self._model, self._out, outputs),
-            self.num_envs,
+        rewards = np.empty(n)
+        flags = np.empty((2, n), dtype=np.bool_)
+        bad, self._resets = self.thread_policy.run(
+            c.vector_step_serial,
+            c.vector_step_parallel,
+            (
+                *c.step_args(self._state, buffer, self._obs, self._autoreset, self._model,
+                             self._out, outputs),
+                self._function, self._rng_addresses, c.reset_ranges, rewards, flags,
+            ),
+            n,
             self.num_threads,
-        )
+        )  # fmt: skip
         if bad >= 0:
             raise ValueError(
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
@@ -310,25 +323,23 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self._actions, self._next_actions = buffer, self._actions
         self._outputs_stale = not outputs
         self._outputs_read = False
-        if resetting:
-            rows = np.flatnonzero(auto)
-            addresses = self._rng_addresses[rows]
-            rngs: list[Any] | None = None
-            if self._randomizer.active or c.perturbation != 0.0 or not addresses.all():
-                indices = rows.tolist()
-                all_rngs = self._rngs
-                rngs = [all_rngs[i] for i in indices]
-            if self._randomizer.active and rngs is not None:
-                # the same order of draws as a reset: the parameters, then the initial state
-                for i, rng in zip(indices, rngs, strict=True):
-                    self._drawn[i] = self._randomizer.draw(rng)
-                    self._model[i] = self._randomizer.model_row(self._drawn[i])
-            # the reset rows' step: reward 0, both flags False (written into self._out)
-            c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out, addresses)
-        out = self._out
-        terminated, truncated = out[1:] != 0.0
-        np.logical_or(terminated, truncated, out=self._autoreset)
-        return self._obs.copy(), out[0].copy(), terminated, truncated, self._info(self._all)
+        if rows is not None:
+            self._python_autoreset(rows)
+        return self._obs.copy(), rewards, flags[0], flags[1], self._info(self._all)
+
+    def _python_autoreset(self, rows: np.ndarray) -> None:
+        """The autoreset of ``rows`` drawn in Python: randomized parameters, a perturbed initial
+        velocity or a generator other than PCG64 (the compiled step resets the others)."""
+        c = self._config
+        indices = rows.tolist()
+        rngs = [self._rngs[i] for i in indices]
+        if self._randomizer.active:
+            # the same order of draws as a reset: the parameters, then the initial state
+            for i, rng in zip(indices, rngs, strict=True):
+                self._drawn[i] = self._randomizer.draw(rng)
+                self._model[i] = self._randomizer.model_row(self._drawn[i])
+        addresses = self._rng_addresses[rows]
+        c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out, addresses)
 
     def _coerce_actions(self, actions: Any) -> np.ndarray:
         try:

@@ -1,0 +1,113 @@
+"""The vector environment's whole step in one compiled call: the task step, the autoresets, the flags.
+
+:func:`vector_step_serial` (and :func:`vector_step_parallel`, the task step over threads) does what
+:meth:`releq_gym.envs.ReleqVectorEnv.step` would otherwise do with several calls from Python, in
+the same order and with the same numbers:
+
+1. the task step of every row not due for an autoreset (:func:`~.task_kernels.task_step_serial`
+   or its SE(3) twin, by ``code``);
+2. the autoreset of the rows due for one (those that ended at the last step; NEXT_STEP mode):
+   the two uniforms of each from its sub-environment's PCG64 generator
+   (:func:`~.uniforms.draw_rows`), then :func:`~.task_kernels.task_autoreset`. With ``function
+   = 0`` this is left to the caller (a perturbed or randomized reset, a generator other than
+   PCG64: drawn in Python);
+3. the returned rewards and ``(terminated, truncated)`` flags, fresh arrays the caller passes
+   (0 and ``False`` for the rows reset), and the rows due for an autoreset at the next step.
+
+It returns ``(bad, count)``: ``bad`` the first row with a non-finite action (then nothing has
+been changed) or -1, ``count`` the rows due for an autoreset next.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .._numba import nb
+from ..mechanics.kernels import SE3_CODE
+from .task_kernels import task_autoreset, task_step_parallel, task_step_serial
+from .task_kernels_se3 import task_autoreset_se3, task_step_se3_parallel, task_step_se3_serial
+from .uniforms import draw_rows
+
+__all__ = ["vector_step_parallel", "vector_step_serial"]
+
+_JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
+
+
+@nb.njit(**_JIT)
+def vector_step_serial(
+    code, I, Iinv, P, state, action, obs, auto, M, out, outputs, function, addresses, ranges,
+    rewards, flags,
+):  # fmt: skip
+    """The vector environment's step on the calling thread (see the module docstring)."""
+    active = ~auto
+    if code == SE3_CODE:
+        bad = task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs)
+    else:
+        bad = task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs)
+    if bad >= 0:
+        return bad, 0
+    _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
+    return -1, _finish(out, auto, rewards, flags)
+
+
+@nb.njit(**_JIT)
+def vector_step_parallel(
+    code, I, Iinv, P, state, action, obs, auto, M, out, outputs, function, addresses, ranges,
+    rewards, flags, threads,
+):  # fmt: skip
+    """:func:`vector_step_serial` with the task step over ``threads`` threads (the autoresets,
+    a few rows, on the calling thread)."""
+    active = ~auto
+    if code == SE3_CODE:
+        bad = task_step_se3_parallel(
+            code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads
+        )
+    else:
+        bad = task_step_parallel(
+            code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads
+        )
+    if bad >= 0:
+        return bad, 0
+    _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
+    return -1, _finish(out, auto, rewards, flags)
+
+
+@nb.njit(**_JIT, inline="always")
+def _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges):
+    """Reset the rows due for it (``auto``) from their generators, unless ``function`` is 0."""
+    if function == 0:
+        return
+    rows = np.flatnonzero(auto)
+    if rows.shape[0] == 0:
+        return
+    u = np.empty((rows.shape[0], 2))
+    draw_rows(function, addresses, rows, u)
+    if code == SE3_CODE:
+        task_autoreset_se3(code, P, state, obs, M, rows, u, ranges, out)
+    else:
+        task_autoreset(code, P, state, obs, M, rows, u, ranges, out)
+
+
+@nb.njit(**_JIT, inline="always")
+def _finish(out, auto, rewards, flags):
+    """The step's rewards and flags (a row reset in it: 0, ``False``), and ``auto`` becomes the
+    rows that ended (due for an autoreset next); returns how many."""
+    count = 0
+    for i in range(auto.shape[0]):
+        if auto[i]:
+            rewards[i] = 0.0
+            flags[0, i] = False
+            flags[1, i] = False
+            auto[i] = False
+        else:
+            terminated = out[1, i] != 0.0
+            truncated = out[2, i] != 0.0
+            rewards[i] = out[0, i]
+            flags[0, i] = terminated
+            flags[1, i] = truncated
+            done = terminated or truncated
+            auto[i] = done
+            count += done
+    return count

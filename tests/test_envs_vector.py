@@ -158,6 +158,28 @@ def test_vector_bad_input_and_pickle():
     np.testing.assert_array_equal(vec.step(x)[0], clone.step(x)[0])
 
 
+def test_pickled_copy_draws_from_its_own_generators():
+    """The compiled autoresets draw through the generators' state addresses: a pickled copy reads
+    its own generators' (not the original's, which it must never advance), and the two run the
+    same episodes through many autoresets."""
+    vec = gym.make_vec(
+        "ReleqSatellite-v0", num_envs=16, vectorization_mode="vector_entry_point",
+        max_episode_steps=9,
+    )  # fmt: skip
+    vec.reset(seed=4)
+    clone = pickle.loads(pickle.dumps(vec))
+    native, copy = vec.unwrapped, clone.unwrapped
+    assert copy._function == native._function != 0
+    originals = set(native._rng_addresses.tolist())
+    assert originals.isdisjoint(copy._rng_addresses.tolist())
+    rng = np.random.default_rng(0)
+    for _ in range(40):  # four autoresets of every sub-environment
+        x = rng.uniform(-1, 1, (16, 2)).astype(np.float32)
+        for a, b in zip(vec.step(x)[:4], clone.step(x)[:4], strict=True):
+            np.testing.assert_array_equal(a, b)
+    assert [g.random() for g in native.sub_np_random] == [g.random() for g in copy.sub_np_random]
+
+
 def test_vector_time_limit_from_make_vec():
     """make_vec passes max_episode_steps to the constructor; truncation happens at that step."""
     vec = gym.make_vec(

@@ -281,8 +281,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             self._outputs_stale = False  # every row's outputs were just computed
         self._autoreset[mask] = False
         self._resets = int(np.count_nonzero(self._autoreset))
-        compiled = not randomizer.active and c.perturbation == 0.0 and self._rng_addresses.all()
-        self._function = NEXT_DOUBLE if compiled else np.uint64(0)
+        self._update_function()
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
 
@@ -367,6 +366,31 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             info["parameters"] = batched_parameters(self._drawn)
         info.update(dict.fromkeys(self._mask_keys, mask.copy()))  # in the order of _info_keys
         return info
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the generators' state addresses and numpy's next_double are this process's and this
+        # object's: a copy reads its own generators' (in __setstate__), never these
+        state = self.__dict__.copy()
+        state["_rng_addresses"] = None
+        state["_function"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._rng_addresses = np.array(
+            [0 if rng is None else state_address(rng) for rng in self._rngs], dtype=np.uint64
+        )
+        self._update_function()
+
+    def _update_function(self) -> None:
+        """``NEXT_DOUBLE`` for the compiled step's autoresets when every generator is PCG64 and
+        a reset draws nothing else (no parameters, no perturbation); else 0 (Python draws)."""
+        compiled = (
+            not self._randomizer.active
+            and self._config.perturbation == 0.0
+            and bool(self._rng_addresses.all())
+        )
+        self._function = NEXT_DOUBLE if compiled else np.uint64(0)
 
     def close_extras(self, **kwargs: Any) -> None:
         pass

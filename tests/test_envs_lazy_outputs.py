@@ -105,3 +105,22 @@ def test_rejected_action_keeps_the_outputs_of_the_last_step(env_id):
     with pytest.raises(ValueError, match="sub-environment 3"):
         lazy.step(bad)
     _same(full.unwrapped.controller_state(), lazy.unwrapped.controller_state(), "after the error")
+
+
+@pytest.mark.parametrize("rows", [1, 63, 64, 67, 130, 1000])
+def test_parallel_info_snapshot_equals_the_serial_one(rows):
+    """The full ``info``'s copy taken by the threads that stepped the rows (each its own chunk of
+    blocks) is the serial copy, bit for bit, for any batch size (chunks of zero rows included)."""
+    from releq_gym.envs import info
+    from releq_gym.envs.layout import LAYOUT_3
+
+    how = info._batched_of(LAYOUT_3)
+    rng = np.random.default_rng(rows)
+    state = rng.normal(size=(rows, LAYOUT_3.state_width))
+    state[::3, LAYOUT_3.col_diverged] = 0.0
+    serial = info._snapshot(state, how.bool_cols, how.time_cols, 0.1)
+    for threads in (2, 3):
+        parallel = info._snapshot_parallel(state, how.bool_cols, how.time_cols, 0.1, threads)
+        for a, b in zip(serial, parallel, strict=True):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+    assert rows < 3 or (serial[1].any() and not serial[1].all())  # both flags occur

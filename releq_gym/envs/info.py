@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from .._numba import nb
+from ..mechanics.kernels import BLOCK
 from .layout import (
     COL_COST_FORCE,
     COL_COST_POSE,
@@ -47,6 +48,7 @@ from .layout import (
     LAYOUT_3,
     TaskLayout,
 )
+from .threads import run_step
 
 __all__ = ["INFO_KEYS", "LazyInfo", "batched_info", "make_row_info", "row_info", "row_infos"]
 
@@ -107,19 +109,45 @@ def _batched_of(layout: TaskLayout) -> _Batched:
 def _snapshot(state, bool_cols, time_cols, dt):  # noqa: ANN001, ANN202
     """A copy of ``state``, the nonzero tests of its columns ``bool_cols`` and its columns
     ``time_cols`` times ``dt`` (one row per column), in one compiled call."""
+    copy, bools, times = _snapshot_arrays(state, bool_cols, time_cols)
+    _snapshot_rows(state, bool_cols, time_cols, dt, copy, bools, times, 0, state.shape[0])
+    return copy, bools, times
+
+
+@nb.njit(cache=True, nogil=True, parallel=True)
+def _snapshot_parallel(state, bool_cols, time_cols, dt, threads):  # noqa: ANN001, ANN202
+    """:func:`_snapshot` with the rows split into the same ``threads`` chunks of blocks as the
+    parallel task step (``task_kernels.task_step_parallel``): each thread copies the rows its
+    step has just written, from its own cache, instead of the calling thread fetching them."""
     rows = state.shape[0]
-    copy = state.copy()
+    copy, bools, times = _snapshot_arrays(state, bool_cols, time_cols)
+    blocks = (rows + BLOCK - 1) // BLOCK
+    for chunk in nb.prange(threads):
+        lo = min(rows, chunk * blocks // threads * BLOCK)
+        hi = min(rows, (chunk + 1) * blocks // threads * BLOCK)
+        _snapshot_rows(state, bool_cols, time_cols, dt, copy, bools, times, lo, hi)
+    return copy, bools, times
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _snapshot_arrays(state, bool_cols, time_cols):  # noqa: ANN001, ANN202
+    rows = state.shape[0]
     bools = np.empty((bool_cols.shape[0], rows), dtype=np.bool_)
-    times = np.empty((time_cols.shape[0], rows))
+    return np.empty_like(state), bools, np.empty((time_cols.shape[0], rows))
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _snapshot_rows(state, bool_cols, time_cols, dt, copy, bools, times, lo, hi):  # noqa: ANN001, ANN202
+    """Rows ``lo .. hi - 1`` of :func:`_snapshot`'s arrays."""
+    copy[lo:hi] = state[lo:hi]
     for k in range(bool_cols.shape[0]):
         c = bool_cols[k]
-        for i in range(rows):
-            bools[k, i] = copy[i, c] != 0.0
+        for i in range(lo, hi):
+            bools[k, i] = state[i, c] != 0.0
     for k in range(time_cols.shape[0]):
         c = time_cols[k]
-        for i in range(rows):
-            times[k, i] = copy[i, c] * dt
-    return copy, bools, times
+        for i in range(lo, hi):
+            times[k, i] = state[i, c] * dt
 
 
 class LayoutRowInfo:
@@ -210,12 +238,14 @@ def row_info(row: np.ndarray, dt: float) -> tuple[dict[str, Any], list[float]]:
 
 
 def batched_info(
-    state: np.ndarray, dt: float, layout: TaskLayout = LAYOUT_3
+    state: np.ndarray, dt: float, layout: TaskLayout = LAYOUT_3, threads: int = 1
 ) -> dict[str, np.ndarray]:
     """The vector environment's ``info``: the same keys, arrays with a leading batch axis (the
-    values of :func:`_column` on a copy of the state, built with one compiled pass)."""
+    values of :func:`_column` on a copy of the state, built with one compiled pass; on
+    ``threads`` threads, as the last step ran, where threads are allowed: ``threads.run_step``)."""
     how = _batched_of(layout)
-    s, bools, times = _snapshot(state, how.bool_cols, how.time_cols, float(dt))
+    args = (state, how.bool_cols, how.time_cols, float(dt))
+    s, bools, times = run_step(_snapshot, _snapshot_parallel, args, state.shape[0], threads)
     rows = s.shape[0]
     info: dict[str, np.ndarray] = {}
     for key, kind, where, shape in how.plan:

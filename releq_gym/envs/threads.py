@@ -132,6 +132,8 @@ class AdaptiveThreads:
         self._since = [0, 0]
         #: Steps run in each mode (one thread, parallel), for the record.
         self.counts = [0, 0]
+        #: The threads the last step was given (1, or ``threads`` where they were allowed).
+        self.last_threads = 1
 
     def run(
         self,
@@ -143,13 +145,16 @@ class AdaptiveThreads:
     ) -> R:
         """``serial(*args)`` or ``run_step(serial, parallel, args, rows, threads)``."""
         if not _parallel_allowed(rows, threads):
+            self.last_threads = 1
             return serial(*args)
         if not self.adaptive:
             self.counts[1] += 1
+            self.last_threads = threads
             return run_step(serial, parallel, args, rows, threads)
         self.countdown -= 1
         retrying = self.countdown <= 0
         mode = 1 - self.preferred if retrying else self.preferred
+        self.last_threads = threads if mode else 1
         start = self.clock()
         result = run_step(serial, parallel, args, rows, threads) if mode else serial(*args)
         self.times[mode].append(self.clock() - start)

@@ -189,7 +189,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         """The latest full state of every sub-environment as batched ``info`` arrays (copies)."""
         if not self._was_reset:
             raise RuntimeError("call reset() before controller_state()")
-        info: dict[str, Any] = batched_info(self._current_state(), self._config.dt, self._layout)
+        info: dict[str, Any] = batched_info(
+            self._current_state(), self._config.dt, self._layout, self.thread_policy.last_threads
+        )
         if self._randomizer.active:
             info["parameters"] = batched_parameters(self._drawn)
         return info
@@ -361,7 +363,9 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         return self._full_info(mask)
 
     def _full_info(self, mask: np.ndarray) -> dict[str, Any]:
-        info: dict[str, Any] = batched_info(self._current_state(), self._config.dt, self._layout)
+        info: dict[str, Any] = batched_info(
+            self._current_state(), self._config.dt, self._layout, self.thread_policy.last_threads
+        )
         if self._randomizer.active:
             info["parameters"] = batched_parameters(self._drawn)
         info.update(dict.fromkeys(self._mask_keys, mask.copy()))  # in the order of _info_keys

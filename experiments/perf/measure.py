@@ -276,13 +276,17 @@ def memory_probe(env_id: str, num_envs: int, steps: int) -> dict[str, Any]:
     import gymnasium as gym
 
     import releq_gym  # noqa: F401 - registration
+    from releq_gym.envs.threads import PARALLEL_MIN_ROWS, max_threads
 
-    warm = gym.make_vec(env_id, num_envs=2, vectorization_mode=None)
-    warm.reset(seed=0)
-    for _ in range(3):
-        warm.step(warm.action_space.sample())
-    warm.close()
-    del warm
+    # warm-up: load the compiled kernels of both the one-thread and the threaded step (a batch
+    # large enough for the threads), so that what they allocate once is not counted per env
+    for warm_n in (2, PARALLEL_MIN_ROWS * max(2, max_threads())):
+        warm = gym.make_vec(env_id, num_envs=warm_n, vectorization_mode=None)
+        warm.reset(seed=0)
+        for _ in range(3):
+            warm.step(warm.action_space.sample())
+        warm.close()
+        del warm
     gc.collect()
     # reset the peak-RSS counter (Linux: write 5 to clear_refs), then record the baseline
     hwm_reset = False

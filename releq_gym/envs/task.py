@@ -16,6 +16,10 @@ Modules, one topic each (this module documents the task and re-exports their nam
 * :mod:`releq_gym.envs.task_kernels` -- the compiled kernels ``task_step``, ``task_reset`` and
   ``task_autoreset`` (``n = 3``: SE(2), SO(3)); :mod:`releq_gym.envs.task_kernels_se3` -- their
   SE(3) twins (``n = 6``, ``m = 5``); :class:`TaskConfig` picks them by ``group.kernel_code``;
+  ``task_outputs`` computes the ``info`` values a step left out (``outputs=False``);
+* :mod:`releq_gym.envs.vector_kernels` -- the vector environment's whole step (task step,
+  autoresets, flags) in one compiled call; :mod:`releq_gym.envs.uniforms` -- the autoresets'
+  draws from the sub-environments' PCG64 generators in compiled code;
 * :mod:`releq_gym.envs.randomize` -- per-episode physical parameters (``randomize``) as model
   rows the kernels read;
 * :mod:`releq_gym.envs.config` -- :class:`TaskConfig`: defaults, validation, limits, reset draws;

@@ -9,7 +9,7 @@ import pytest
 from gymnasium.utils import seeding
 
 import releq_gym
-from releq_gym.envs.uniforms import NEXT_DOUBLE, draw_pairs, draw_rows, state_address
+from releq_gym.envs.uniforms import NEXT_DOUBLE, draw_rows, state_address
 
 
 def _twins(count: int, seed: int) -> tuple[list[np.random.Generator], list[np.random.Generator]]:
@@ -29,7 +29,7 @@ def test_draws_and_states_equal_the_generators_own():
     assert addresses.all()
     for _ in range(3):
         out = np.empty((len(rngs), 2))
-        draw_pairs(addresses, out)
+        draw_rows(NEXT_DOUBLE, addresses, np.arange(len(rngs)), out)
         expected = np.array([twin.random(2) for twin in twins])
         assert np.array_equal(out, expected)
     # the generators themselves advanced exactly as their twins

@@ -167,7 +167,7 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
             start = time.perf_counter()
             for _ in range(calls):
                 env.step(actions[index % 8])
-                resets += native._resets
+                resets += int(np.count_nonzero(native._autoreset))
                 index += 1
             scale = 1e9 / calls / num_envs
             step_samples.append((time.perf_counter() - start) * scale)

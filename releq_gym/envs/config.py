@@ -68,7 +68,7 @@ from .task_kernels_se3 import (
     task_step_se3_parallel,
     task_step_se3_serial,
 )
-from .uniforms import draw_pairs
+from .uniforms import NEXT_DOUBLE, draw_rows
 from .vector_kernels import vector_step_parallel, vector_step_serial
 
 __all__ = [
@@ -484,10 +484,10 @@ class TaskConfig:
         generator, then ``task_autoreset``); the rows' columns of ``out`` (the step's rewards and
         flags) become 0.
 
-        ``addresses`` (optional, ``uint64``): the generators' PCG64 state addresses
-        (:func:`releq_gym.envs.uniforms.state_address`); when all are nonzero the uniforms are
-        drawn in compiled code (the same numbers and generator states) and ``rngs`` may be
-        ``None`` unless a perturbation is drawn."""
+        ``addresses`` (optional, ``uint64``, one per row of ``state``): the generators' PCG64
+        state addresses (:func:`releq_gym.envs.uniforms.state_address`); when those of ``rows``
+        are all nonzero the uniforms are drawn in compiled code (the same numbers and generator
+        states) and ``rngs`` may be ``None`` unless a perturbation is drawn."""
         if self.perturbation != 0.0:
             if rngs is None:
                 raise ValueError("autoreset: rngs are needed when a perturbation is drawn")
@@ -498,8 +498,8 @@ class TaskConfig:
             out[:, rows] = 0.0
             return
         u = np.empty((rows.shape[0], 2))
-        if addresses is not None and addresses.all():
-            draw_pairs(addresses, u)
+        if addresses is not None and addresses[rows].all():
+            draw_rows(NEXT_DOUBLE, addresses, rows, u)
         else:
             if rngs is None:
                 raise ValueError("autoreset: rngs are needed without every state address")

@@ -69,7 +69,6 @@ class _Batched:
     where its array comes from."""
 
     def __init__(self, fields: tuple[Field, ...]) -> None:
-        self.fields = fields
         self.bool_cols = np.array([f[1] for f in fields if f[3] == "bool"], dtype=np.int64)
         self.time_cols = np.array([f[1] for f in fields if f[3] == "time"], dtype=np.int64)
         plan: list[tuple[str, str, Any, tuple[int, ...] | None]] = []

@@ -30,7 +30,7 @@ from numba.extending import intrinsic
 
 from .._numba import nb
 
-__all__ = ["NEXT_DOUBLE", "call_double", "draw_pairs", "draw_rows", "state_address"]
+__all__ = ["NEXT_DOUBLE", "call_double", "draw_rows", "state_address"]
 
 _CAPSULE_POINTER = ctypes.pythonapi.PyCapsule_GetPointer
 _CAPSULE_POINTER.restype = ctypes.c_void_p
@@ -83,9 +83,3 @@ def draw_rows(function, addresses, rows, out):  # noqa: ANN001, ANN201
         address = addresses[rows[k]]
         out[k, 0] = call_double(function, address)  # type: ignore[call-arg]
         out[k, 1] = call_double(function, address)
-
-
-def draw_pairs(addresses: np.ndarray, out: np.ndarray) -> None:
-    """``out[k] = (rng_k.random(), rng_k.random())`` for the generators whose state addresses are
-    ``addresses[k]`` (all nonzero), in order (:func:`draw_rows` of every row)."""
-    draw_rows(NEXT_DOUBLE, addresses, np.arange(addresses.shape[0]), out)

@@ -148,8 +148,6 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         #: ``NEXT_DOUBLE`` when the compiled step draws the autoresets itself (every generator
         #: PCG64, no parameters or perturbation drawn), else 0 (drawn in Python).
         self._function = np.uint64(0)
-        #: The rows due for an autoreset at the next step (those that ended at the last).
-        self._resets = 0
         self._was_reset = False
 
     # ------------------------------------------------------------------ attributes
@@ -282,7 +280,6 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         if mask is self._all or mask.all():
             self._outputs_stale = False  # every row's outputs were just computed
         self._autoreset[mask] = False
-        self._resets = int(np.count_nonzero(self._autoreset))
         self._update_function()
         self._was_reset = True
         return self._obs.copy(), self._info(mask.copy())
@@ -299,14 +296,14 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         c = self._config
         n = self.num_envs
         # rows due for an autoreset that Python draws for (see the fallback below)
-        rows = self._autoreset.nonzero()[0] if self._resets and not self._function else None
+        rows = None if self._function else self._autoreset.nonzero()[0]
         self.info_generation += 1
         # the output columns: stored by the step if they are likely to be read, else computed
         # from the state and these actions on their first read (the same numbers)
         outputs = self._outputs_read or self.info_mode == "full"
         rewards = np.empty(n)
         flags = np.empty((2, n), dtype=np.bool_)
-        bad, self._resets = self.thread_policy.run(
+        bad = self.thread_policy.run(
             c.vector_step_serial,
             c.vector_step_parallel,
             (
@@ -324,7 +321,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         self._actions, self._next_actions = buffer, self._actions
         self._outputs_stale = not outputs
         self._outputs_read = False
-        if rows is not None:
+        if rows is not None and rows.size:
             self._python_autoreset(rows)
         return self._obs.copy(), rewards, flags[0], flags[1], self._info(self._all)
 
@@ -339,8 +336,7 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
             for i, rng in zip(indices, rngs, strict=True):
                 self._drawn[i] = self._randomizer.draw(rng)
                 self._model[i] = self._randomizer.model_row(self._drawn[i])
-        addresses = self._rng_addresses[rows]
-        c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out, addresses)
+        c.autoreset(rngs, rows, self._state, self._obs, self._model, self._out, self._rng_addresses)
 
     def _coerce_actions(self, actions: Any) -> np.ndarray:
         try:

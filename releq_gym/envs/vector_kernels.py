@@ -12,10 +12,10 @@ the same order and with the same numbers:
    = 0`` this is left to the caller (a perturbed or randomized reset, a generator other than
    PCG64: drawn in Python);
 3. the returned rewards and ``(terminated, truncated)`` flags, fresh arrays the caller passes
-   (0 and ``False`` for the rows reset), and the rows due for an autoreset at the next step.
+   (0 and ``False`` for the rows reset), and ``auto``: the rows due for an autoreset at the next
+   step.
 
-It returns ``(bad, count)``: ``bad`` the first row with a non-finite action (then nothing has
-been changed) or -1, ``count`` the rows due for an autoreset next.
+It returns the first row with a non-finite action (then nothing has been changed), or -1.
 """
 
 from __future__ import annotations
@@ -47,9 +47,10 @@ def vector_step_serial(
     else:
         bad = task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs)
     if bad >= 0:
-        return bad, 0
+        return bad
     _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
-    return -1, _finish(out, auto, rewards, flags)
+    _finish(out, auto, rewards, flags)
+    return -1
 
 
 @nb.njit(**_JIT)
@@ -69,9 +70,10 @@ def vector_step_parallel(
             code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads
         )
     if bad >= 0:
-        return bad, 0
+        return bad
     _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
-    return -1, _finish(out, auto, rewards, flags)
+    _finish(out, auto, rewards, flags)
+    return -1
 
 
 @nb.njit(**_JIT, inline="always")
@@ -93,8 +95,7 @@ def _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges):
 @nb.njit(**_JIT, inline="always")
 def _finish(out, auto, rewards, flags):
     """The step's rewards and flags (a row reset in it: 0, ``False``), and ``auto`` becomes the
-    rows that ended (due for an autoreset next); returns how many."""
-    count = 0
+    rows that ended (due for an autoreset next)."""
     for i in range(auto.shape[0]):
         if auto[i]:
             rewards[i] = 0.0
@@ -107,7 +108,4 @@ def _finish(out, auto, rewards, flags):
             rewards[i] = out[0, i]
             flags[0, i] = terminated
             flags[1, i] = truncated
-            done = terminated or truncated
-            auto[i] = done
-            count += done
-    return count
+            auto[i] = terminated or truncated

@@ -3,8 +3,8 @@
 :func:`flops_per_step` executes the Python source of the compiled task step
 (``task_step_serial.py_func`` and, through the module globals, the ``py_func`` of every compiled
 function it calls) on operands that count their arithmetic: each ``+``, ``-``, ``*``, ``/`` on a
-float is one operation (a fused multiply-add in the machine code is the same multiply and add: two),
-``sqrt`` one; calls of ``sin``/``cos`` are counted apart (``transcendental``). The count is of the
+float is one operation (a fused multiply-add, an explicit ``fma`` call or one in the machine code,
+is the multiply and the add: two), ``sqrt`` one; calls of ``sin``/``cos`` are counted apart (``transcendental``). The count is of the
 formulas as written: the compiler's common-subexpression elimination may execute somewhat fewer.
 
 :func:`peak_gflops` is the machine's float64 peak: cores x clock x SIMD doubles x 2 (a fused
@@ -148,6 +148,7 @@ def _python_kernels() -> Iterator[None]:
     ``math``/``np`` by the counting shims, for the duration."""
     from numba.core.registry import CPUDispatcher
 
+    from releq_gym._fma import fma, fma_python
     from releq_gym.envs import task_kernels, task_kernels_se3
     from releq_gym.mechanics import kernels
 
@@ -158,6 +159,9 @@ def _python_kernels() -> Iterator[None]:
                 if isinstance(value, CPUDispatcher):
                     saved.append((module, name, value))
                     setattr(module, name, value.py_func)
+                elif value is fma:  # the intrinsic, compiled code only: its Python twin
+                    saved.append((module, name, value))
+                    setattr(module, name, fma_python)
             for name, shim in (("math", _MATH), ("np", _NP)):
                 saved.append((module, name, getattr(module, name)))
                 setattr(module, name, shim)

@@ -18,6 +18,12 @@ most 1). The pass is entered only when a lane needs it: LLVM if-converts its loo
 otherwise call ``sin`` and ``cos`` in every lane of every stage (a libm call per lane in the hot
 loop; ``experiments.perf``'s breakdown shows what removing it gave).
 
+**Fused multiply-adds.** The integrators' multiply-adds (Horner steps, dot products, cross
+products, the RK sums) are written as explicit ``fma(a, b, c)`` calls (:mod:`releq_gym._fma`, LLVM's
+``llvm.fma.f64``: ``a * b + c`` rounded once), vectorized to ``vfmadd...pd``: about a third fewer
+arithmetic instructions than separate multiplies and adds, and the same numbers in the vector loop,
+its scalar remainder and on every machine (a fast-math licence to contract would not be).
+
 **Vector width.** On processors with AVX-512 the package has LLVM prefer 512-bit vectors
 (:mod:`releq_gym._numba`; the same numbers at either width).
 
@@ -40,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from .._fma import fma
 from .._numba import nb
 from ..lie import SE2, SE3, SO3
 from .system import MechanicalSystem
@@ -52,11 +59,13 @@ SE3_CODE = SE3.kernel_code
 #: 67 rows (34 KiB) for SE(3), inside a 48 KiB L1 data cache.
 BLOCK = 64
 _B = BLOCK
-# Strict IEEE arithmetic, no fast-math licence: with any (even only contracting a multiply and an
-# add into a fused multiply-add, which LLVM is allowed but not obliged to do) the vector loop and
-# its scalar remainder may be rounded differently, and a system's numbers would depend on its lane
-# in the block, i.e. on the batch size. Every lane runs the same IEEE operations, so single and
-# batched environments agree bit for bit (tested), at some cost in the integrator's speed.
+# No fast-math licence: with any (even only contracting a multiply and an add into a fused
+# multiply-add, which LLVM is allowed but not obliged to do) the vector loop and its scalar
+# remainder may be rounded differently (measured: the planar body's batched and single numbers
+# then differ), and a system's numbers would depend on its lane in the block, i.e. on the batch
+# size. The integrators' multiply-adds are instead explicit ``fma`` calls (releq_gym._fma: one
+# rounding, the same in every lane and on every machine), every other operation plain IEEE, so
+# single and batched environments agree bit for bit (tested).
 FAST: bool = False
 _JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
 # the series branch of the exponentials: t^2 below this (10 Taylor terms exact to rounding); an
@@ -96,50 +105,64 @@ def _series(t2):
     (Horner, ``sum_k (-t2)^k / (2k+1)!``, ``/(2k+2)!``, ``/(2k+3)!``, k = 0..9: the first term left
     out is below 3e-20 relative for ``t2 < 1``)."""
     a = -1.0 / 121645100408832000.0
-    a = a * t2 + 1.0 / 355687428096000.0
-    a = a * t2 - 1.0 / 1307674368000.0
-    a = a * t2 + 1.0 / 6227020800.0
-    a = a * t2 - 1.0 / 39916800.0
-    a = a * t2 + 1.0 / 362880.0
-    a = a * t2 - 1.0 / 5040.0
-    a = a * t2 + 1.0 / 120.0
-    a = a * t2 - 1.0 / 6.0
-    a = a * t2 + 1.0 / 1.0
+    a = fma(a, t2, 1.0 / 355687428096000.0)
+    a = fma(a, t2, -1.0 / 1307674368000.0)
+    a = fma(a, t2, 1.0 / 6227020800.0)
+    a = fma(a, t2, -1.0 / 39916800.0)
+    a = fma(a, t2, 1.0 / 362880.0)
+    a = fma(a, t2, -1.0 / 5040.0)
+    a = fma(a, t2, 1.0 / 120.0)
+    a = fma(a, t2, -1.0 / 6.0)
+    a = fma(a, t2, 1.0 / 1.0)
     b = -1.0 / 2432902008176640000.0
-    b = b * t2 + 1.0 / 6402373705728000.0
-    b = b * t2 - 1.0 / 20922789888000.0
-    b = b * t2 + 1.0 / 87178291200.0
-    b = b * t2 - 1.0 / 479001600.0
-    b = b * t2 + 1.0 / 3628800.0
-    b = b * t2 - 1.0 / 40320.0
-    b = b * t2 + 1.0 / 720.0
-    b = b * t2 - 1.0 / 24.0
-    b = b * t2 + 1.0 / 2.0
+    b = fma(b, t2, 1.0 / 6402373705728000.0)
+    b = fma(b, t2, -1.0 / 20922789888000.0)
+    b = fma(b, t2, 1.0 / 87178291200.0)
+    b = fma(b, t2, -1.0 / 479001600.0)
+    b = fma(b, t2, 1.0 / 3628800.0)
+    b = fma(b, t2, -1.0 / 40320.0)
+    b = fma(b, t2, 1.0 / 720.0)
+    b = fma(b, t2, -1.0 / 24.0)
+    b = fma(b, t2, 1.0 / 2.0)
     c = -1.0 / 51090942171709440000.0
-    c = c * t2 + 1.0 / 121645100408832000.0
-    c = c * t2 - 1.0 / 355687428096000.0
-    c = c * t2 + 1.0 / 1307674368000.0
-    c = c * t2 - 1.0 / 6227020800.0
-    c = c * t2 + 1.0 / 39916800.0
-    c = c * t2 - 1.0 / 362880.0
-    c = c * t2 + 1.0 / 5040.0
-    c = c * t2 - 1.0 / 120.0
-    c = c * t2 + 1.0 / 6.0
+    c = fma(c, t2, 1.0 / 121645100408832000.0)
+    c = fma(c, t2, -1.0 / 355687428096000.0)
+    c = fma(c, t2, 1.0 / 1307674368000.0)
+    c = fma(c, t2, -1.0 / 6227020800.0)
+    c = fma(c, t2, 1.0 / 39916800.0)
+    c = fma(c, t2, -1.0 / 362880.0)
+    c = fma(c, t2, 1.0 / 5040.0)
+    c = fma(c, t2, -1.0 / 120.0)
+    c = fma(c, t2, 1.0 / 6.0)
     return a, b, c
+
+
+@nb.njit(**_JIT, inline="always")
+def _dot3(a0, a1, a2, b0, b1, b2):
+    """``a . b`` as ``fma(a2, b2, fma(a1, b1, a0 b0))``."""
+    return fma(a2, b2, fma(a1, b1, a0 * b0))
+
+
+@nb.njit(**_JIT, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    """``a x b``, each component ``fma(a_i, b_j, -(a_j b_i))``."""
+    return fma(a1, b2, -(a2 * b1)), fma(a2, b0, -(a0 * b2)), fma(a0, b1, -(a1 * b0))
 
 
 @nb.njit(**_JIT, inline="always")
 def _rotation(W, e, a, b, w0, w1, w2):
     """Rodrigues ``R = I + a [w] + b [w]^2`` into rows ``e .. e + 8`` (row-major) at index ``e``."""
-    W[e] = 1.0 - b * (w1 * w1 + w2 * w2)
-    W[e + _B] = -a * w2 + b * w0 * w1
-    W[e + 2 * _B] = a * w1 + b * w0 * w2
-    W[e + 3 * _B] = a * w2 + b * w0 * w1
-    W[e + 4 * _B] = 1.0 - b * (w0 * w0 + w2 * w2)
-    W[e + 5 * _B] = -a * w0 + b * w1 * w2
-    W[e + 6 * _B] = -a * w1 + b * w0 * w2
-    W[e + 7 * _B] = a * w0 + b * w1 * w2
-    W[e + 8 * _B] = 1.0 - b * (w0 * w0 + w1 * w1)
+    s00, s11, s22 = w0 * w0, w1 * w1, w2 * w2
+    b01, b02, b12 = b * w0 * w1, b * w0 * w2, b * w1 * w2
+    W[e] = fma(-b, s11 + s22, 1.0)
+    W[e + _B] = fma(-a, w2, b01)
+    W[e + 2 * _B] = fma(a, w1, b02)
+    W[e + 3 * _B] = fma(a, w2, b01)
+    W[e + 4 * _B] = fma(-b, s00 + s22, 1.0)
+    W[e + 5 * _B] = fma(-a, w0, b12)
+    W[e + 6 * _B] = fma(-a, w1, b02)
+    W[e + 7 * _B] = fma(a, w0, b12)
+    W[e + 8 * _B] = fma(-b, s00 + s11, 1.0)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -197,13 +220,13 @@ def _exp3(code, W, j, a, b, w0, w1, w2):
         _rotation(W, e, a, b, w0, w1, w2)
     else:
         c = w0 * b
-        ct, st = 1.0 - w0 * w0 * b, w0 * a
+        ct, st = fma(-c, w0, 1.0), w0 * a
         W[e] = ct
         W[e + _B] = -st
-        W[e + 2 * _B] = a * w1 - c * w2
+        W[e + 2 * _B] = fma(a, w1, -(c * w2))
         W[e + 3 * _B] = st
         W[e + 4 * _B] = ct
-        W[e + 5 * _B] = c * w1 + a * w2
+        W[e + 5 * _B] = fma(c, w1, a * w2)
         W[e + 6 * _B] = 0.0
         W[e + 7 * _B] = 0.0
         W[e + 8 * _B] = 1.0
@@ -213,7 +236,7 @@ def _exp3(code, W, j, a, b, w0, w1, w2):
 def _exp3_series(code, W, j):
     """The series exponential of lane ``j``'s ``TH`` into ``E``; its squared angle into ``T2``."""
     w0, w1, w2 = W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j]
-    t2 = w0 * w0 + w1 * w1 + w2 * w2 if code == 0 else w0 * w0
+    t2 = fma(w2, w2, fma(w1, w1, w0 * w0)) if code == 0 else w0 * w0
     W[_R3_T2 * _B + j] = t2
     a, b, _ = _series(t2)
     _exp3(code, W, j, a, b, w0, w1, w2)
@@ -259,8 +282,8 @@ def _exp3_fix(code, W, nb_):
 @nb.njit(**_JIT, inline="always")
 def _bracket3(code, a0, a1, a2, b0, b1, b2):
     if code == 0:
-        return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-    return 0.0, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        return _cross(a0, a1, a2, b0, b1, b2)
+    return 0.0, fma(a2, b0, -(a0 * b2)), fma(a0, b1, -(a1 * b0))
 
 
 @nb.njit(**_JIT, inline="always")
@@ -268,12 +291,12 @@ def _Ad_T3(code, E, l0, l1, l2):
     """``Ad_E^T lam`` for ``E`` a 9-tuple (row-major)."""
     if code == 0:
         return (
-            E[0] * l0 + E[3] * l1 + E[6] * l2,
-            E[1] * l0 + E[4] * l1 + E[7] * l2,
-            E[2] * l0 + E[5] * l1 + E[8] * l2,
+            _dot3(E[0], E[3], E[6], l0, l1, l2),
+            _dot3(E[1], E[4], E[7], l0, l1, l2),
+            _dot3(E[2], E[5], E[8], l0, l1, l2),
         )
     c, s, p1, p2 = E[0], E[3], E[2], E[5]
-    return l0 + p2 * l1 - p1 * l2, c * l1 + s * l2, -s * l1 + c * l2
+    return fma(-p1, l2, fma(p2, l1, l0)), fma(c, l1, s * l2), fma(-s, l1, c * l2)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -281,22 +304,22 @@ def _Ad_inv_T3(code, E, f0, f1, f2):
     """``Ad_{E^-1}^T f`` for ``E`` a 9-tuple."""
     if code == 0:
         return (
-            E[0] * f0 + E[1] * f1 + E[2] * f2,
-            E[3] * f0 + E[4] * f1 + E[5] * f2,
-            E[6] * f0 + E[7] * f1 + E[8] * f2,
+            _dot3(E[0], E[1], E[2], f0, f1, f2),
+            _dot3(E[3], E[4], E[5], f0, f1, f2),
+            _dot3(E[6], E[7], E[8], f0, f1, f2),
         )
     c, s, p1, p2 = E[0], E[3], E[2], E[5]
-    q1 = -(c * p1 + s * p2)
-    q2 = s * p1 - c * p2
-    return f0 + q2 * f1 - q1 * f2, c * f1 - s * f2, s * f1 + c * f2
+    q1 = -fma(c, p1, s * p2)
+    q2 = fma(s, p1, -(c * p2))
+    return fma(-q1, f2, fma(q2, f1, f0)), fma(c, f1, -(s * f2)), fma(s, f1, c * f2)
 
 
 @nb.njit(**_JIT, inline="always")
 def _matvec3(M, v0, v1, v2):
     return (
-        M[0, 0] * v0 + M[0, 1] * v1 + M[0, 2] * v2,
-        M[1, 0] * v0 + M[1, 1] * v1 + M[1, 2] * v2,
-        M[2, 0] * v0 + M[2, 1] * v1 + M[2, 2] * v2,
+        _dot3(M[0, 0], M[0, 1], M[0, 2], v0, v1, v2),
+        _dot3(M[1, 0], M[1, 1], M[1, 2], v0, v1, v2),
+        _dot3(M[2, 0], M[2, 1], M[2, 2], v0, v1, v2),
     )
 
 
@@ -307,9 +330,9 @@ def _mat3(lanes, M, W, row, j, v0, v1, v2):
     if lanes:
         q = row * _B + j
         return (
-            W[q] * v0 + W[q + _B] * v1 + W[q + 2 * _B] * v2,
-            W[q + 3 * _B] * v0 + W[q + 4 * _B] * v1 + W[q + 5 * _B] * v2,
-            W[q + 6 * _B] * v0 + W[q + 7 * _B] * v1 + W[q + 8 * _B] * v2,
+            _dot3(W[q], W[q + _B], W[q + 2 * _B], v0, v1, v2),
+            _dot3(W[q + 3 * _B], W[q + 4 * _B], W[q + 5 * _B], v0, v1, v2),
+            _dot3(W[q + 6 * _B], W[q + 7 * _B], W[q + 8 * _B], v0, v1, v2),
         )
     return _matvec3(M, v0, v1, v2)
 
@@ -330,10 +353,11 @@ def _slopes3(code, lanes, Iinv, W, j):
     j0, j1, j2 = _Ad_inv_T3(
         code, E, W[_R3_F * _B + j], W[(_R3_F + 1) * _B + j], W[(_R3_F + 2) * _B + j]
     )
+    q = 1.0 / 12.0
     return (
-        x0 + 0.5 * c0 + d0 * (1.0 / 12.0),
-        x1 + 0.5 * c1 + d1 * (1.0 / 12.0),
-        x2 + 0.5 * c2 + d2 * (1.0 / 12.0),
+        fma(d0, q, fma(0.5, c0, x0)),
+        fma(d1, q, fma(0.5, c1, x1)),
+        fma(d2, q, fma(0.5, c2, x2)),
         j0, j1, j2,
     )  # fmt: skip
 
@@ -354,8 +378,8 @@ def _integrate_block(code, lanes, I, Iinv, W, nb_, h, substeps):
             W[_R3_JS * _B + j], W[(_R3_JS + 1) * _B + j], W[(_R3_JS + 2) * _B + j] = f0, f1, f2
             W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j] = hh * v0, hh * v1
             W[(_R3_TH + 2) * _B + j] = hh * v2
-            W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j] = L0 + hh * f0, L1 + hh * f1
-            W[(_R3_LA + 2) * _B + j] = L2 + hh * f2
+            W[_R3_LA * _B + j], W[(_R3_LA + 1) * _B + j] = fma(hh, f0, L0), fma(hh, f1, L1)
+            W[(_R3_LA + 2) * _B + j] = fma(hh, f2, L2)
             _exp3_series(code, W, j)
         _exp3_fix(code, W, nb_)
         for s in range(3):  # stages 2, 3, 4; each prepares the next exponential
@@ -363,12 +387,12 @@ def _integrate_block(code, lanes, I, Iinv, W, nb_, h, substeps):
             weight = 2.0 if s < 2 else 1.0
             for j in range(nb_):
                 k0, k1, k2, j0, j1, j2 = _slopes3(code, lanes, Iinv, W, j)
-                ks0 = W[_R3_KS * _B + j] + weight * k0
-                ks1 = W[(_R3_KS + 1) * _B + j] + weight * k1
-                ks2 = W[(_R3_KS + 2) * _B + j] + weight * k2
-                js0 = W[_R3_JS * _B + j] + weight * j0
-                js1 = W[(_R3_JS + 1) * _B + j] + weight * j1
-                js2 = W[(_R3_JS + 2) * _B + j] + weight * j2
+                ks0 = fma(weight, k0, W[_R3_KS * _B + j])
+                ks1 = fma(weight, k1, W[(_R3_KS + 1) * _B + j])
+                ks2 = fma(weight, k2, W[(_R3_KS + 2) * _B + j])
+                js0 = fma(weight, j0, W[_R3_JS * _B + j])
+                js1 = fma(weight, j1, W[(_R3_JS + 1) * _B + j])
+                js2 = fma(weight, j2, W[(_R3_JS + 2) * _B + j])
                 W[_R3_KS * _B + j], W[(_R3_KS + 1) * _B + j], W[(_R3_KS + 2) * _B + j] = (
                     ks0,
                     ks1,
@@ -380,20 +404,14 @@ def _integrate_block(code, lanes, I, Iinv, W, nb_, h, substeps):
                     js2,
                 )
                 if s < 2:
-                    t0, t1, t2, l0, l1, l2 = a * k0, a * k1, a * k2, a * j0, a * j1, a * j2
+                    u, t0, t1, t2, l0, l1, l2 = a, k0, k1, k2, j0, j1, j2
                 else:  # the update: theta and lambda of the whole substep
-                    t0, t1, t2, l0, l1, l2 = (
-                        w6 * ks0,
-                        w6 * ks1,
-                        w6 * ks2,
-                        w6 * js0,
-                        w6 * js1,
-                        w6 * js2,
-                    )
-                W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j] = t0, t1, t2
-                W[_R3_LA * _B + j] = W[_R3_L * _B + j] + l0
-                W[(_R3_LA + 1) * _B + j] = W[(_R3_L + 1) * _B + j] + l1
-                W[(_R3_LA + 2) * _B + j] = W[(_R3_L + 2) * _B + j] + l2
+                    u, t0, t1, t2, l0, l1, l2 = w6, ks0, ks1, ks2, js0, js1, js2
+                W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j] = u * t0, u * t1
+                W[(_R3_TH + 2) * _B + j] = u * t2
+                W[_R3_LA * _B + j] = fma(u, l0, W[_R3_L * _B + j])
+                W[(_R3_LA + 1) * _B + j] = fma(u, l1, W[(_R3_L + 1) * _B + j])
+                W[(_R3_LA + 2) * _B + j] = fma(u, l2, W[(_R3_L + 2) * _B + j])
                 _exp3_series(code, W, j)
             _exp3_fix(code, W, nb_)
         for j in range(nb_):
@@ -407,13 +425,13 @@ def _integrate_block(code, lanes, I, Iinv, W, nb_, h, substeps):
             for r in range(3):
                 q = (_R3_G + 3 * r) * _B + j
                 g0, g1, g2 = W[q], W[q + _B], W[q + 2 * _B]
-                W[q] = g0 * E[0] + g1 * E[3] + g2 * E[6]
-                W[q + _B] = g0 * E[1] + g1 * E[4] + g2 * E[7]
-                W[q + 2 * _B] = g0 * E[2] + g1 * E[5] + g2 * E[8]
+                W[q] = _dot3(g0, g1, g2, E[0], E[3], E[6])
+                W[q + _B] = _dot3(g0, g1, g2, E[1], E[4], E[7])
+                W[q + 2 * _B] = _dot3(g0, g1, g2, E[2], E[5], E[8])
             if code == 1:  # SE(2): renormalise the rotation (c, s) to unit length
                 q = _R3_G * _B + j
                 c, s_ = W[q], W[q + 3 * _B]
-                f = 1.5 - 0.5 * (c * c + s_ * s_)
+                f = fma(-0.5, fma(s_, s_, c * c), 1.5)
                 c, s_ = c * f, s_ * f
                 W[q], W[q + _B], W[q + 3 * _B], W[q + 4 * _B] = c, -s_, s_, c
 
@@ -478,18 +496,18 @@ def _exp_se3(W, j, a, b, c):
     v0, v1, v2 = W[th + 3 * _B], W[th + 4 * _B], W[th + 5 * _B]
     e = _R6_E * _B + j
     _rotation(W, e, a, b, w0, w1, w2)
-    c0, c1, c2 = w1 * v2 - w2 * v1, w2 * v0 - w0 * v2, w0 * v1 - w1 * v0  # w x v
-    d0, d1, d2 = w1 * c2 - w2 * c1, w2 * c0 - w0 * c2, w0 * c1 - w1 * c0  # w x (w x v)
-    W[e + 9 * _B] = v0 + b * c0 + c * d0
-    W[e + 10 * _B] = v1 + b * c1 + c * d1
-    W[e + 11 * _B] = v2 + b * c2 + c * d2
+    c0, c1, c2 = _cross(w0, w1, w2, v0, v1, v2)  # w x v
+    d0, d1, d2 = _cross(w0, w1, w2, c0, c1, c2)  # w x (w x v)
+    W[e + 9 * _B] = fma(c, d0, fma(b, c0, v0))
+    W[e + 10 * _B] = fma(c, d1, fma(b, c1, v1))
+    W[e + 11 * _B] = fma(c, d2, fma(b, c2, v2))
 
 
 @nb.njit(**_JIT, inline="always")
 def _exp_se3_series(W, j):
     th = _R6_TH * _B + j
     w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
-    t2 = w0 * w0 + w1 * w1 + w2 * w2
+    t2 = fma(w2, w2, fma(w1, w1, w0 * w0))
     W[_R6_T2 * _B + j] = t2
     a, b, c = _series(t2)
     _exp_se3(W, j, a, b, c)
@@ -522,23 +540,29 @@ def _set6(W, row, j, x0, x1, x2, x3, x4, x5):
 
 
 @nb.njit(**_JIT, inline="always")
+def _dot6v(a0, a1, a2, a3, a4, a5, x0, x1, x2, x3, x4, x5):
+    """``a . x`` left to right, one fused multiply-add per term after the first."""
+    return fma(a5, x5, fma(a4, x4, fma(a3, x3, fma(a2, x2, fma(a1, x1, a0 * x0)))))
+
+
+@nb.njit(**_JIT, inline="always")
 def _matvec6(M, x0, x1, x2, x3, x4, x5):
     return (
-        M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2 + M[0, 3] * x3 + M[0, 4] * x4 + M[0, 5] * x5,
-        M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2 + M[1, 3] * x3 + M[1, 4] * x4 + M[1, 5] * x5,
-        M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2 + M[2, 3] * x3 + M[2, 4] * x4 + M[2, 5] * x5,
-        M[3, 0] * x0 + M[3, 1] * x1 + M[3, 2] * x2 + M[3, 3] * x3 + M[3, 4] * x4 + M[3, 5] * x5,
-        M[4, 0] * x0 + M[4, 1] * x1 + M[4, 2] * x2 + M[4, 3] * x3 + M[4, 4] * x4 + M[4, 5] * x5,
-        M[5, 0] * x0 + M[5, 1] * x1 + M[5, 2] * x2 + M[5, 3] * x3 + M[5, 4] * x4 + M[5, 5] * x5,
+        _dot6v(M[0, 0], M[0, 1], M[0, 2], M[0, 3], M[0, 4], M[0, 5], x0, x1, x2, x3, x4, x5),
+        _dot6v(M[1, 0], M[1, 1], M[1, 2], M[1, 3], M[1, 4], M[1, 5], x0, x1, x2, x3, x4, x5),
+        _dot6v(M[2, 0], M[2, 1], M[2, 2], M[2, 3], M[2, 4], M[2, 5], x0, x1, x2, x3, x4, x5),
+        _dot6v(M[3, 0], M[3, 1], M[3, 2], M[3, 3], M[3, 4], M[3, 5], x0, x1, x2, x3, x4, x5),
+        _dot6v(M[4, 0], M[4, 1], M[4, 2], M[4, 3], M[4, 4], M[4, 5], x0, x1, x2, x3, x4, x5),
+        _dot6v(M[5, 0], M[5, 1], M[5, 2], M[5, 3], M[5, 4], M[5, 5], x0, x1, x2, x3, x4, x5),
     )
 
 
 @nb.njit(**_JIT, inline="always")
 def _dot6(W, q, x0, x1, x2, x3, x4, x5):
     """Row ``q`` of a lane's matrix times ``x`` (left to right, as :func:`_matvec6`)."""
-    return (
-        W[q] * x0 + W[q + _B] * x1 + W[q + 2 * _B] * x2
-        + W[q + 3 * _B] * x3 + W[q + 4 * _B] * x4 + W[q + 5 * _B] * x5
+    return _dot6v(
+        W[q], W[q + _B], W[q + 2 * _B], W[q + 3 * _B], W[q + 4 * _B], W[q + 5 * _B],
+        x0, x1, x2, x3, x4, x5,
     )  # fmt: skip
 
 
@@ -571,43 +595,47 @@ def _mv6(diagonal, lanes, M, W, row, j, x0, x1, x2, x3, x4, x5):
 def _Ad_T_se3(E, l0, l1, l2, m0, m1, m2):
     """``Ad_E^T lam = (R^T (lam_w + lam_v x p), R^T lam_v)`` for ``E`` a 12-tuple."""
     p0, p1, p2 = E[9], E[10], E[11]
-    q0 = l0 + m1 * p2 - m2 * p1
-    q1 = l1 + m2 * p0 - m0 * p2
-    q2 = l2 + m0 * p1 - m1 * p0
+    q0 = fma(-m2, p1, fma(m1, p2, l0))
+    q1 = fma(-m0, p2, fma(m2, p0, l1))
+    q2 = fma(-m1, p0, fma(m0, p1, l2))
     return (
-        E[0] * q0 + E[3] * q1 + E[6] * q2,
-        E[1] * q0 + E[4] * q1 + E[7] * q2,
-        E[2] * q0 + E[5] * q1 + E[8] * q2,
-        E[0] * m0 + E[3] * m1 + E[6] * m2,
-        E[1] * m0 + E[4] * m1 + E[7] * m2,
-        E[2] * m0 + E[5] * m1 + E[8] * m2,
+        _dot3(E[0], E[3], E[6], q0, q1, q2),
+        _dot3(E[1], E[4], E[7], q0, q1, q2),
+        _dot3(E[2], E[5], E[8], q0, q1, q2),
+        _dot3(E[0], E[3], E[6], m0, m1, m2),
+        _dot3(E[1], E[4], E[7], m0, m1, m2),
+        _dot3(E[2], E[5], E[8], m0, m1, m2),
     )
 
 
 @nb.njit(**_JIT, inline="always")
 def _Ad_inv_T_se3(E, f0, f1, f2, f3, f4, f5):
     """``Ad_{E^-1}^T f = (R f_w + p x (R f_v), R f_v)``."""
-    a0 = E[0] * f0 + E[1] * f1 + E[2] * f2
-    a1 = E[3] * f0 + E[4] * f1 + E[5] * f2
-    a2 = E[6] * f0 + E[7] * f1 + E[8] * f2
-    r0 = E[0] * f3 + E[1] * f4 + E[2] * f5
-    r1 = E[3] * f3 + E[4] * f4 + E[5] * f5
-    r2 = E[6] * f3 + E[7] * f4 + E[8] * f5
+    a0 = _dot3(E[0], E[1], E[2], f0, f1, f2)
+    a1 = _dot3(E[3], E[4], E[5], f0, f1, f2)
+    a2 = _dot3(E[6], E[7], E[8], f0, f1, f2)
+    r0 = _dot3(E[0], E[1], E[2], f3, f4, f5)
+    r1 = _dot3(E[3], E[4], E[5], f3, f4, f5)
+    r2 = _dot3(E[6], E[7], E[8], f3, f4, f5)
     p0, p1, p2 = E[9], E[10], E[11]
-    return a0 + p1 * r2 - p2 * r1, a1 + p2 * r0 - p0 * r2, a2 + p0 * r1 - p1 * r0, r0, r1, r2
+    return (
+        fma(-p2, r1, fma(p1, r2, a0)),
+        fma(-p0, r2, fma(p2, r0, a1)),
+        fma(-p1, r0, fma(p0, r1, a2)),
+        r0, r1, r2,
+    )  # fmt: skip
 
 
 @nb.njit(**_JIT, inline="always")
 def _bracket_se3(w0, w1, w2, v0, v1, v2, x0, x1, x2, y0, y1, y2):
     """``[a, b] = (w_a x w_b, v_a x w_b + w_a x v_b)``."""
+    a0, a1, a2 = _cross(w0, w1, w2, x0, x1, x2)
     return (
-        w1 * x2 - w2 * x1,
-        w2 * x0 - w0 * x2,
-        w0 * x1 - w1 * x0,
-        v1 * x2 - v2 * x1 + w1 * y2 - w2 * y1,
-        v2 * x0 - v0 * x2 + w2 * y0 - w0 * y2,
-        v0 * x1 - v1 * x0 + w0 * y1 - w1 * y0,
-    )
+        a0, a1, a2,
+        fma(-w2, y1, fma(w1, y2, fma(-v2, x1, v1 * x2))),
+        fma(-w0, y2, fma(w2, y0, fma(-v0, x2, v2 * x0))),
+        fma(-w1, y0, fma(w0, y1, fma(-v1, x0, v0 * x1))),
+    )  # fmt: skip
 
 
 @nb.njit(**_JIT, inline="always")
@@ -634,8 +662,9 @@ def _slopes_se3(diagonal, lanes, Iinv, W, j):
     j0, j1, j2, j3, j4, j5 = _Ad_inv_T_se3(E, f0, f1, f2, f3, f4, f5)
     q = 1.0 / 12.0
     return (
-        x0 + 0.5 * c0 + d0 * q, x1 + 0.5 * c1 + d1 * q, x2 + 0.5 * c2 + d2 * q,
-        x3 + 0.5 * c3 + d3 * q, x4 + 0.5 * c4 + d4 * q, x5 + 0.5 * c5 + d5 * q,
+        fma(d0, q, fma(0.5, c0, x0)), fma(d1, q, fma(0.5, c1, x1)),
+        fma(d2, q, fma(0.5, c2, x2)), fma(d3, q, fma(0.5, c3, x3)),
+        fma(d4, q, fma(0.5, c4, x4)), fma(d5, q, fma(0.5, c5, x5)),
         j0, j1, j2, j3, j4, j5,
     )  # fmt: skip
 
@@ -704,8 +733,8 @@ def _integrate_se3(diagonal, lanes, I, Iinv, W, nb_, h, substeps):
             _set6(W, _R6_TH, j, hh * v0, hh * v1, hh * v2, hh * v3, hh * v4, hh * v5)
             _set6(
                 W, _R6_LA, j,
-                L0 + hh * f0, L1 + hh * f1, L2 + hh * f2,
-                L3 + hh * f3, L4 + hh * f4, L5 + hh * f5,
+                fma(hh, f0, L0), fma(hh, f1, L1), fma(hh, f2, L2),
+                fma(hh, f3, L3), fma(hh, f4, L4), fma(hh, f5, L5),
             )  # fmt: skip
             _exp_se3_series(W, j)
         _exp_se3_fix(W, nb_)
@@ -717,22 +746,26 @@ def _integrate_se3(diagonal, lanes, I, Iinv, W, nb_, h, substeps):
                     diagonal, lanes, Iinv, W, j
                 )
                 a0, a1, a2, a3, a4, a5 = _vec6(W, _R6_KS, j)
-                ks0, ks1, ks2 = a0 + weight * k0, a1 + weight * k1, a2 + weight * k2
-                ks3, ks4, ks5 = a3 + weight * k3, a4 + weight * k4, a5 + weight * k5
+                ks0, ks1, ks2 = fma(weight, k0, a0), fma(weight, k1, a1), fma(weight, k2, a2)
+                ks3, ks4, ks5 = fma(weight, k3, a3), fma(weight, k4, a4), fma(weight, k5, a5)
                 a0, a1, a2, a3, a4, a5 = _vec6(W, _R6_JS, j)
-                js0, js1, js2 = a0 + weight * j0, a1 + weight * j1, a2 + weight * j2
-                js3, js4, js5 = a3 + weight * j3, a4 + weight * j4, a5 + weight * j5
+                js0, js1, js2 = fma(weight, j0, a0), fma(weight, j1, a1), fma(weight, j2, a2)
+                js3, js4, js5 = fma(weight, j3, a3), fma(weight, j4, a4), fma(weight, j5, a5)
                 _set6(W, _R6_KS, j, ks0, ks1, ks2, ks3, ks4, ks5)
                 _set6(W, _R6_JS, j, js0, js1, js2, js3, js4, js5)
                 if s < 2:
-                    _set6(W, _R6_TH, j, a * k0, a * k1, a * k2, a * k3, a * k4, a * k5)
-                    l0, l1, l2, l3, l4, l5 = a * j0, a * j1, a * j2, a * j3, a * j4, a * j5
+                    u, t0, t1, t2, t3, t4, t5 = a, k0, k1, k2, k3, k4, k5
+                    l0, l1, l2, l3, l4, l5 = j0, j1, j2, j3, j4, j5
                 else:
-                    _set6(W, _R6_TH, j, w6 * ks0, w6 * ks1, w6 * ks2, w6 * ks3, w6 * ks4, w6 * ks5)
-                    l0, l1, l2 = w6 * js0, w6 * js1, w6 * js2
-                    l3, l4, l5 = w6 * js3, w6 * js4, w6 * js5
+                    u, t0, t1, t2, t3, t4, t5 = w6, ks0, ks1, ks2, ks3, ks4, ks5
+                    l0, l1, l2, l3, l4, l5 = js0, js1, js2, js3, js4, js5
+                _set6(W, _R6_TH, j, u * t0, u * t1, u * t2, u * t3, u * t4, u * t5)
                 L0, L1, L2, L3, L4, L5 = _vec6(W, _R6_L, j)
-                _set6(W, _R6_LA, j, L0 + l0, L1 + l1, L2 + l2, L3 + l3, L4 + l4, L5 + l5)
+                _set6(
+                    W, _R6_LA, j,
+                    fma(u, l0, L0), fma(u, l1, L1), fma(u, l2, L2),
+                    fma(u, l3, L3), fma(u, l4, L4), fma(u, l5, L5),
+                )  # fmt: skip
                 _exp_se3_series(W, j)
             _exp_se3_fix(W, nb_)
         for j in range(nb_):
@@ -747,10 +780,10 @@ def _integrate_se3(diagonal, lanes, I, Iinv, W, nb_, h, substeps):
                 q = (_R6_G + 3 * r) * _B + j
                 g0, g1, g2 = W[q], W[q + _B], W[q + 2 * _B]
                 p = (_R6_G + 9 + r) * _B + j
-                W[p] += g0 * E[9] + g1 * E[10] + g2 * E[11]
-                W[q] = g0 * E[0] + g1 * E[3] + g2 * E[6]
-                W[q + _B] = g0 * E[1] + g1 * E[4] + g2 * E[7]
-                W[q + 2 * _B] = g0 * E[2] + g1 * E[5] + g2 * E[8]
+                W[p] += _dot3(g0, g1, g2, E[9], E[10], E[11])
+                W[q] = _dot3(g0, g1, g2, E[0], E[3], E[6])
+                W[q + _B] = _dot3(g0, g1, g2, E[1], E[4], E[7])
+                W[q + 2 * _B] = _dot3(g0, g1, g2, E[2], E[5], E[8])
 
 
 # ---------------------------------------------------------------------------- batch-major API

@@ -60,4 +60,4 @@ def fma_python(a: Any, b: Any, c: Any) -> Any:
     try:
         return float(exact)  # correctly rounded
     except OverflowError:
-        return math.copysign(math.inf, exact)
+        return math.inf if exact > 0 else -math.inf

@@ -3,7 +3,7 @@
 numba's on-disk cache hides the machine code of cached functions, so each integrator is compiled
 afresh here from its Python source (same flags) and its assembly inspected: the hot loops must
 hold packed double-precision multiplies and fused multiply-adds (``vmulpd``, ``vfmadd...pd``), at
-least as many as scalar ones.
+least as many as scalar ones, and the integrators' explicit ``fma`` calls packed FMAs.
 """
 
 from __future__ import annotations
@@ -55,6 +55,9 @@ def test_block_integrator_is_vectorized(group):
     scalar = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}sd|mulsd)\b", asm))
     assert packed >= 100, (packed, scalar)
     assert packed >= 0.5 * scalar, (packed, scalar)
+    # the explicit fma calls (releq_gym._fma) reach the vector loop as packed fused multiply-adds
+    fused = len(re.findall(r"\bvfn?m(?:add|sub)\d{3}pd\b", asm))
+    assert fused >= 60, fused
     if vector_width().startswith("512"):  # releq_gym._numba: eight lanes per instruction
         assert len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd)\s+[^\n]*zmm", asm)) >= 50
 

@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from typing import Any
+from collections.abc import Callable
+from typing import Any, cast
 
 from numba import types
 from numba.extending import intrinsic
@@ -31,9 +32,7 @@ __all__ = ["fma", "fma_python"]
 _MATH_FMA = getattr(math, "fma", None)
 
 
-@intrinsic
-def fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
-    """``a * b + c`` rounded once, for float64 operands (compiled code only)."""
+def _fma_typing(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
     if not all(isinstance(t, types.Float) for t in (a, b, c)):
         return None
     sig = types.float64(types.float64, types.float64, types.float64)
@@ -43,6 +42,10 @@ def fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
         return builder.fma(x, y, z)
 
     return sig, codegen
+
+
+#: ``a * b + c`` rounded once, for float operands (compiled code only; typed for its callers).
+fma: Callable[[float, float, float], float] = cast(Any, intrinsic(_fma_typing))
 
 
 def fma_python(a: Any, b: Any, c: Any) -> Any:

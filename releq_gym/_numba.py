@@ -13,8 +13,9 @@ measurements (``python -m experiments.perf``, which names the width in its heade
 higher than in a separate run with ``RELEQ_VECTOR_BITS=256``; the planar body's difference stayed
 within the runs' spread.
 
-* **Numbers do not depend on it.** The kernels are strict IEEE (no fast-math, no contraction of a
-  multiply and an add): every lane runs the same operations at either width
+* **Numbers do not depend on it.** The kernels have no fast-math licence (no contraction of a
+  multiply and an add the compiler may choose; the integrators' fused multiply-adds are explicit,
+  :mod:`releq_gym._fma`): every lane runs the same operations at either width
   (``tests/test_numba_config.py`` compares episodes under both bit for bit).
 * **It is process-wide**: it applies to all numba code the process compiles after the first
   import of a compiling releq_gym module, and only when numba's CPU target has not yet been used

@@ -20,8 +20,8 @@ when it runs the kernels' Python source.
 from __future__ import annotations
 
 import math
-from fractions import Fraction
 from collections.abc import Callable
+from fractions import Fraction
 from typing import Any, cast
 
 from numba import types

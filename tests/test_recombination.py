@@ -8,7 +8,7 @@ import pathlib
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from releq_gym.lie import GROUPS, SO3
@@ -67,6 +67,7 @@ def test_valid_systems_stay_valid(make):
 
 @settings(max_examples=80)
 @given(seed=st.integers(0, 2**32 - 1), group=st.sampled_from(list(GROUPS.values())))
+@example(seed=3553, group=SO3)  # inputs nearly parallel (cond 1.3e4): needs the refinement pass
 def test_random_systems_are_repaired_or_refused_for_a_definite_form(seed, group):
     """A random basis of an A_re-invariant hyperplane breaks Assumption 2's diagonal condition;
     recombination repairs it unless the form c -> <Bc : Bc> mod span B is definite."""
@@ -130,3 +131,20 @@ def test_a_definite_form_is_refused():
     assert not system.assumptions()["assumption_2"].holds
     with pytest.raises(ValueError, match="no input basis meets assumption 2: .*definite form"):
         recombine_inputs(system)
+
+
+def test_refinement_pass_repairs_an_ill_conditioned_basis():
+    """Two nearly parallel inputs: one pass misses Assumption 2's tolerance (rounding in ``S``
+    grows with the basis's conditioning); the refinement pass meets it, with ``u = T u'``."""
+    from releq_gym.mechanics.recombination import _recombine_once
+
+    system = random_valid_system(SO3, 3553)
+    assert np.linalg.cond(system.forces) > 1e4
+    once, _ = _recombine_once(system)
+    assert not once.assumptions().holds("assumption_2")
+    fixed, T = recombine_inputs(system)
+    report = fixed.assumptions()
+    assert report.holds(*NAMES), str(report)
+    assert report["assumption_2"].residual < 1e-12
+    np.testing.assert_allclose(system.forces @ T, fixed.forces, atol=1e-10)
+    assert fixed.name == f"{system.name} (inputs recombined)"

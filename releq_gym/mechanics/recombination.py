@@ -49,7 +49,24 @@ def recombine_inputs(system: MechanicalSystem) -> tuple[MechanicalSystem, Array]
         ValueError: naming the assumption that no recombination can fix (the span-based ones, or
             the rank part of Assumption 2), ``m != n - 1`` (not handled), or a definite form ``S``
             (no input basis meets Assumption 2).
+
+    Accuracy: ``S`` is computed in the given basis, so its rounding errors grow with that basis's
+    conditioning (two nearly parallel inputs). When the recombined basis misses Assumption 2's
+    tolerance for that reason, one refinement pass recombines it again: its unit, isotropic
+    columns are well conditioned, its ``S`` nearly zero on the diagonal, and ``T`` is the product
+    of the two passes'.
     """
+    recombined, T = _recombine_once(system)
+    if not recombined.assumptions().holds("assumption_2", "assumption_3"):
+        refined, T2 = _recombine_once(recombined)
+        recombined, T = refined, T @ T2
+    recombined.require("assumption_2", "assumption_3")
+    return recombined, T
+
+
+def _recombine_once(system: MechanicalSystem) -> tuple[MechanicalSystem, Array]:
+    """One pass of :func:`recombine_inputs` (its checks and construction, without its final
+    requirement)."""
     report = system.assumptions()
     if not report["assumption_5"].holds:
         raise ValueError(
@@ -116,13 +133,13 @@ def recombine_inputs(system: MechanicalSystem) -> tuple[MechanicalSystem, Array]
     F_new = system.forces @ T
     signs = np.sign(F_new[np.argmax(np.abs(F_new), axis=0), np.arange(m)])
     T = T * signs
+    suffix = " (inputs recombined)"
     recombined = MechanicalSystem(
         system.group,
         system.inertia,
         system.forces @ T,
         system.xi_re,
-        name=f"{system.name} (inputs recombined)",
+        name=system.name if system.name.endswith(suffix) else system.name + suffix,
         tol=system.tol,
     )
-    recombined.require("assumption_2", "assumption_3")
     return recombined, T

@@ -176,19 +176,15 @@ def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, out
     """One control step of rows ``i0 .. i0 + BLOCK - 1`` (fewer at the end)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[P_SUBSTEPS])
-    mf = P[P_MAX_FORCE]
     lanes = M.shape[0] > 0
-    for j in range(nb_):
+    for j in range(nb_):  # the rows into the lanes: clipped action (in the A rows), external force
         i = i0 + j
-        u0 = mf * min(max(action[i, 0], -1.0), 1.0)
-        u1 = mf * min(max(action[i, 1], -1.0), 1.0)
+        W[_A * _B + j] = min(max(action[i, 0], -1.0), 1.0)
+        W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0)
         for r in range(3):
             if lanes:
-                f = M[i, M_FORCES + 2 * r] * u0 + M[i, M_FORCES + 2 * r + 1] * u1
                 W[(_LS + r) * _B + j] = M[i, M_SPEED_ROW + r]
-            else:
-                f = P[P_FORCES + 2 * r] * u0 + P[P_FORCES + 2 * r + 1] * u1
-            W[(_F + r) * _B + j] = f + state[i, COL_EXT + r]
+            W[(_F + r) * _B + j] = state[i, COL_EXT + r]
             W[(_X + r) * _B + j] = state[i, COL_XI + r]
             for c in range(3):
                 W[(_G + 3 * r + c) * _B + j] = state[i, 3 * r + c]
@@ -196,6 +192,10 @@ def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, out
             for k in range(9):
                 W[(_LI + k) * _B + j] = M[i, M_I + k]
                 W[(_LV + k) * _B + j] = M[i, M_IINV + k]
+    if lanes:
+        _forces_lanes(P, M, W, i0, nb_)
+    else:
+        _forces(P, M, W, i0, nb_)
     integrate_block(code, I, Iinv, W, nb_, P[P_DT] / substeps, substeps, lanes)
     for j in range(nb_):
         i = i0 + j
@@ -204,6 +204,33 @@ def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, out
         W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0)
     _evaluate_lanes(code, P, W, nb_, lanes)
     _store(P, state, obs, active, i0, nb_, W, True, out, outputs)
+
+
+@nb.njit(**_JIT, inline="always")
+def _force_rows(lanes, P, M, W, i0, nb_):
+    """``F u + f_ext`` into the ``F`` rows (which hold ``f_ext``), with ``u = max_force`` times the
+    clipped action of the ``A`` rows: in a loop over the lanes alone (vectorized) with the shared
+    forces, reading each row's forces from ``M`` with ``lanes`` (a literal)."""
+    mf = P[P_MAX_FORCE]
+    for j in range(nb_):
+        u0, u1 = mf * W[_A * _B + j], mf * W[(_A + 1) * _B + j]
+        for r in range(3):
+            if lanes:
+                i = i0 + j
+                f = M[i, M_FORCES + 2 * r] * u0 + M[i, M_FORCES + 2 * r + 1] * u1
+            else:
+                f = P[P_FORCES + 2 * r] * u0 + P[P_FORCES + 2 * r + 1] * u1
+            W[(_F + r) * _B + j] = f + W[(_F + r) * _B + j]
+
+
+@nb.njit(**_FAST_JIT)
+def _forces(P, M, W, i0, nb_):
+    _force_rows(False, P, M, W, i0, nb_)
+
+
+@nb.njit(**_FAST_JIT)
+def _forces_lanes(P, M, W, i0, nb_):
+    _force_rows(True, P, M, W, i0, nb_)
 
 
 @nb.njit(**_JIT, inline="always")

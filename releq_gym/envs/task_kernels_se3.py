@@ -186,6 +186,38 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out,
 
 
 @nb.njit(**_JIT, inline="always")
+def _force_rows(lanes, P, M, W, i0, nb_):
+    """``F u + f_ext`` into the ``F`` rows (which hold ``f_ext``), with ``u = max_force`` times the
+    clipped action of the ``A`` rows: in a loop over the lanes alone (vectorized) with the shared
+    forces, reading each row's forces from ``M`` with ``lanes`` (a literal)."""
+    mf = P[_P_MAX_FORCE]
+    for j in range(nb_):
+        u0, u1, u2, u3, u4 = _row5(W, _A, j)
+        u0, u1, u2, u3, u4 = mf * u0, mf * u1, mf * u2, mf * u3, mf * u4
+        for r in range(6):
+            if lanes:
+                q = _M_FORCES + 5 * r
+                i = i0 + j
+                f = 0.0 + M[i, q] * u0 + M[i, q + 1] * u1 + M[i, q + 2] * u2
+                f = f + M[i, q + 3] * u3 + M[i, q + 4] * u4
+            else:
+                q = _P_FORCES + 5 * r
+                f = 0.0 + P[q] * u0 + P[q + 1] * u1 + P[q + 2] * u2
+                f = f + P[q + 3] * u3 + P[q + 4] * u4
+            W[(_WF + r) * _B + j] = f + W[(_WF + r) * _B + j]
+
+
+@nb.njit(**_FAST_JIT)
+def _forces(P, M, W, i0, nb_):
+    _force_rows(False, P, M, W, i0, nb_)
+
+
+@nb.njit(**_FAST_JIT)
+def _forces_lanes(P, M, W, i0, nb_):
+    _force_rows(True, P, M, W, i0, nb_)
+
+
+@nb.njit(**_JIT, inline="always")
 def _load_state(state, i, W, j):
     for r in range(3):
         for c in range(3):
@@ -210,33 +242,26 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     """One control step of the rows of block ``i0`` (see ``task_kernels._step_block``)."""
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[_P_SUBSTEPS])
-    mf = P[_P_MAX_FORCE]
     lanes = M.shape[0] > 0
     diagonal = True
-    for j in range(nb_):
+    for j in range(nb_):  # the rows into the lanes: clipped action (in the A rows), external force
         i = i0 + j
-        u0 = mf * min(max(action[i, 0], -1.0), 1.0)
-        u1 = mf * min(max(action[i, 1], -1.0), 1.0)
-        u2 = mf * min(max(action[i, 2], -1.0), 1.0)
-        u3 = mf * min(max(action[i, 3], -1.0), 1.0)
-        u4 = mf * min(max(action[i, 4], -1.0), 1.0)
+        for k in range(5):
+            W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
         for r in range(6):
+            W[(_WF + r) * _B + j] = state[i, _EXT + r]
             if lanes:
-                q = _M_FORCES + 5 * r
-                f = 0.0 + M[i, q] * u0 + M[i, q + 1] * u1 + M[i, q + 2] * u2
-                f = f + M[i, q + 3] * u3 + M[i, q + 4] * u4
                 W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
-            else:
-                q = _P_FORCES + 5 * r
-                f = 0.0 + P[q] * u0 + P[q + 1] * u1 + P[q + 2] * u2
-                f = f + P[q + 3] * u3 + P[q + 4] * u4
-            W[(_WF + r) * _B + j] = f + state[i, _EXT + r]
         _load_state(state, i, W, j)
         if lanes:
             for k in range(36):
                 W[(_LI + k) * _B + j] = M[i, _M_I + k]
                 W[(_LV + k) * _B + j] = M[i, _M_IINV + k]
             diagonal = diagonal and M[i, _M_DIAGONAL] != 0.0
+    if lanes:
+        _forces_lanes(P, M, W, i0, nb_)
+    else:
+        _forces(P, M, W, i0, nb_)
     integrate_block_se3(I, Iinv, W, nb_, P[_P_DT] / substeps, substeps, lanes, diagonal)
     for j in range(nb_):
         i = i0 + j

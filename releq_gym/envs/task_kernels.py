@@ -212,15 +212,15 @@ def _force_rows(lanes, P, M, W, i0, nb_):
     clipped action of the ``A`` rows: in a loop over the lanes alone (vectorized) with the shared
     forces, reading each row's forces from ``M`` with ``lanes`` (a literal)."""
     mf = P[P_MAX_FORCE]
-    for j in range(nb_):
-        u0, u1 = mf * W[_A * _B + j], mf * W[(_A + 1) * _B + j]
-        for r in range(3):
+    for r in range(3):  # row r of F (read once per row: a loop over the lanes alone)
+        q, qm = P_FORCES + 2 * r, M_FORCES + 2 * r
+        p0, p1 = P[q], P[q + 1]
+        for j in range(nb_):
+            u0, u1 = mf * W[_A * _B + j], mf * W[(_A + 1) * _B + j]
             if lanes:
                 i = i0 + j
-                f = M[i, M_FORCES + 2 * r] * u0 + M[i, M_FORCES + 2 * r + 1] * u1
-            else:
-                f = P[P_FORCES + 2 * r] * u0 + P[P_FORCES + 2 * r + 1] * u1
-            W[(_F + r) * _B + j] = f + W[(_F + r) * _B + j]
+                p0, p1 = M[i, qm], M[i, qm + 1]
+            W[(_F + r) * _B + j] = (p0 * u0 + p1 * u1) + W[(_F + r) * _B + j]
 
 
 @nb.njit(**_FAST_JIT)

@@ -191,19 +191,18 @@ def _force_rows(lanes, P, M, W, i0, nb_):
     clipped action of the ``A`` rows: in a loop over the lanes alone (vectorized) with the shared
     forces, reading each row's forces from ``M`` with ``lanes`` (a literal)."""
     mf = P[_P_MAX_FORCE]
-    for j in range(nb_):
-        u0, u1, u2, u3, u4 = _row5(W, _A, j)
-        u0, u1, u2, u3, u4 = mf * u0, mf * u1, mf * u2, mf * u3, mf * u4
-        for r in range(6):
+    for r in range(6):  # row r of F (read once per row: a loop over the lanes alone)
+        q, qm = _P_FORCES + 5 * r, _M_FORCES + 5 * r
+        p0, p1, p2, p3, p4 = P[q], P[q + 1], P[q + 2], P[q + 3], P[q + 4]
+        for j in range(nb_):
+            u0, u1, u2, u3, u4 = _row5(W, _A, j)
+            u0, u1, u2, u3, u4 = mf * u0, mf * u1, mf * u2, mf * u3, mf * u4
             if lanes:
-                q = _M_FORCES + 5 * r
                 i = i0 + j
-                f = 0.0 + M[i, q] * u0 + M[i, q + 1] * u1 + M[i, q + 2] * u2
-                f = f + M[i, q + 3] * u3 + M[i, q + 4] * u4
-            else:
-                q = _P_FORCES + 5 * r
-                f = 0.0 + P[q] * u0 + P[q + 1] * u1 + P[q + 2] * u2
-                f = f + P[q + 3] * u3 + P[q + 4] * u4
+                p0, p1, p2 = M[i, qm], M[i, qm + 1], M[i, qm + 2]
+                p3, p4 = M[i, qm + 3], M[i, qm + 4]
+            f = 0.0 + p0 * u0 + p1 * u1 + p2 * u2
+            f = f + p3 * u3 + p4 * u4
             W[(_WF + r) * _B + j] = f + W[(_WF + r) * _B + j]
 
 

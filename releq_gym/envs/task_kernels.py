@@ -150,10 +150,19 @@ def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outpu
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
-    W = np.empty(_WIDTH * _B)
-    for i0 in range(0, state.shape[0], _B):
-        _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs)
+    blocks = (state.shape[0] + _B - 1) // _B
+    _step_blocks(code, I, Iinv, P, state, action, obs, active, 0, blocks, M, out, outputs)
     return -1
+
+
+@nb.njit(**_FAST_JIT)
+def _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
+    """Blocks ``b0 .. b1 - 1``: the serial step, and each thread's chunk of the parallel one (a
+    function of its own, so that the chunk is compiled as the serial step is: inlined into the
+    ``prange`` body, the same code ran about 1.2-1.5x slower per row, measured at N = 1024)."""
+    W = np.empty(_WIDTH * _B)
+    for b in range(b0, b1):
+        _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
@@ -165,9 +174,8 @@ def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, out
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
-        W = np.empty(_WIDTH * _B)
-        for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
+        b0, b1 = chunk * blocks // threads, (chunk + 1) * blocks // threads
+        _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
     return -1
 
 

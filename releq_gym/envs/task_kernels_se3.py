@@ -165,10 +165,17 @@ def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out, o
     bad = _first_bad_action(action, active)
     if bad >= 0:
         return bad
-    W = np.empty(_WIDTH * _B)
-    for i0 in range(0, state.shape[0], _B):
-        _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs)
+    blocks = (state.shape[0] + _B - 1) // _B
+    _step_blocks(I, Iinv, P, state, action, obs, active, 0, blocks, M, out, outputs)
     return -1
+
+
+@nb.njit(**_FAST_JIT)
+def _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
+    """Blocks ``b0 .. b1 - 1`` (see ``task_kernels._step_blocks``)."""
+    W = np.empty(_WIDTH * _B)
+    for b in range(b0, b1):
+        _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
 
 
 @nb.njit(**_FAST_JIT, parallel=True)
@@ -179,9 +186,8 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out,
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
-        W = np.empty(_WIDTH * _B)
-        for b in range(chunk * blocks // threads, (chunk + 1) * blocks // threads):
-            _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
+        b0, b1 = chunk * blocks // threads, (chunk + 1) * blocks // threads
+        _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
     return -1
 
 

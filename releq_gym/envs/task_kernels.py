@@ -159,7 +159,7 @@ def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outpu
 def _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
     """Blocks ``b0 .. b1 - 1``: the serial step, and each thread's chunk of the parallel one (a
     function of its own, so that the chunk is compiled as the serial step is: inlined into the
-    ``prange`` body, the same code ran about 1.2-1.5x slower per row, measured at N = 1024)."""
+    ``prange`` body, the same code ran slower per row than the serial step)."""
     W = np.empty(_WIDTH * _B)
     for b in range(b0, b1):
         _step_block(code, I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)

@@ -20,8 +20,8 @@ loop; ``experiments.perf``'s breakdown shows what removing it gave).
 
 **Fused multiply-adds.** The integrators' multiply-adds (Horner steps, dot products, cross
 products, the RK sums) are written as explicit ``fma(a, b, c)`` calls (:mod:`releq_gym._fma`, LLVM's
-``llvm.fma.f64``: ``a * b + c`` rounded once), vectorized to ``vfmadd...pd``: about a third fewer
-arithmetic instructions than separate multiplies and adds, and the same numbers in the vector loop,
+``llvm.fma.f64``: ``a * b + c`` rounded once), vectorized to ``vfmadd...pd``: one instruction
+where a separate multiply and add take two, and the same numbers in the vector loop,
 its scalar remainder and on every machine (a fast-math licence to contract would not be).
 
 **Vector width.** On processors with AVX-512 the package has LLVM prefer 512-bit vectors

@@ -48,7 +48,7 @@ from .layout import (
     LAYOUT_3,
     TaskLayout,
 )
-from .threads import run_step
+from .threads import chunk_blocks, run_step
 
 __all__ = ["INFO_KEYS", "LazyInfo", "batched_info", "make_row_info", "row_info", "row_infos"]
 
@@ -116,14 +116,14 @@ def _snapshot(state, bool_cols, time_cols, dt):  # noqa: ANN001, ANN202
 @nb.njit(cache=True, nogil=True, parallel=True)
 def _snapshot_parallel(state, bool_cols, time_cols, dt, threads):  # noqa: ANN001, ANN202
     """:func:`_snapshot` with the rows split into the same ``threads`` chunks of blocks as the
-    parallel task step (``task_kernels.task_step_parallel``): each thread copies the rows its
+    parallel task step (``threads.chunk_blocks``): each thread copies the rows its
     step has just written, from its own cache, instead of the calling thread fetching them."""
     rows = state.shape[0]
     copy, bools, times = _snapshot_arrays(state, bool_cols, time_cols)
     blocks = (rows + BLOCK - 1) // BLOCK
     for chunk in nb.prange(threads):
-        lo = min(rows, chunk * blocks // threads * BLOCK)
-        hi = min(rows, (chunk + 1) * blocks // threads * BLOCK)
+        b0, b1 = chunk_blocks(chunk, blocks, threads)
+        lo, hi = min(rows, b0 * BLOCK), min(rows, b1 * BLOCK)
         _snapshot_rows(state, bool_cols, time_cols, dt, copy, bools, times, lo, hi)
     return copy, bools, times
 

@@ -61,7 +61,7 @@ from .layout import (
     P_XI_RE,
     PARAM_WIDTH,
 )
-from .threads import run_step
+from .threads import chunk_blocks, run_step
 
 __all__ = [
     "no_model",
@@ -174,7 +174,7 @@ def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, out
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
-        b0, b1 = chunk * blocks // threads, (chunk + 1) * blocks // threads
+        b0, b1 = chunk_blocks(chunk, blocks, threads)
         _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
     return -1
 

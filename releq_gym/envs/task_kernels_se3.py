@@ -27,7 +27,7 @@ from .._numba import nb
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
 from .layout import task_layout
 from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows
-from .threads import run_step
+from .threads import chunk_blocks, run_step
 
 __all__ = [
     "LAYOUT",
@@ -186,7 +186,7 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out,
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
-        b0, b1 = chunk * blocks // threads, (chunk + 1) * blocks // threads
+        b0, b1 = chunk_blocks(chunk, blocks, threads)
         _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
     return -1
 

@@ -29,13 +29,14 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from .._numba import numba
+from .._numba import nb, numba
 from ..validation import positive_int
 
 __all__ = [
     "ENV_VAR",
     "PARALLEL_MIN_ROWS",
     "AdaptiveThreads",
+    "chunk_blocks",
     "max_threads",
     "resolve_threads",
     "run_step",
@@ -52,6 +53,14 @@ _POOL_PID: list[int] = []  # the process that started numba's thread pool, once 
 
 
 R = TypeVar("R")
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def chunk_blocks(chunk, blocks, threads):  # noqa: ANN001, ANN201
+    """Blocks ``b0 .. b1 - 1`` of thread ``chunk`` of ``threads`` in a parallel pass over
+    ``blocks`` blocks (contiguous, sizes within one): the one split of the parallel task step and
+    of the full ``info``'s copy, so that each thread copies the rows it has just stepped."""
+    return chunk * blocks // threads, (chunk + 1) * blocks // threads
 
 
 def max_threads() -> int:

@@ -61,7 +61,7 @@ def test_fourth_order_convergence(name):
 )
 def test_kernel_matches_reference(name, fast, steps, dt, substeps):
     """The compiled block integrator == the NumPy reference, over more than one block (70 systems,
-    blocks of 64); with ``fast = 25`` a tenth of the systems turn by more than 1 rad per substep,
+    blocks of 32); with ``fast = 25`` a tenth of the systems turn by more than 1 rad per substep,
     outside the series' range (the closed-form fix-up), for one step (the vehicle's quadratic
     terms would overflow over more)."""
     s = GENERAL_SYSTEMS[name]

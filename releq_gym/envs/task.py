@@ -4,7 +4,7 @@ An environment is a mechanical system (:mod:`releq_gym.systems`) plus this task:
 relative equilibrium ``xi = initial_speed * xi_re``, reach and hold ``target_speed`` along ``xi_re``
 while keeping the transverse velocity and the transverse pose error small with little force.
 
-Everything per step runs in one compiled kernel over a batch, block by block of 64 environments
+Everything per step runs in one compiled kernel over a batch, block by block of 32 environments
 (structure of arrays, vectorized): clip the action, integrate
 (:func:`releq_gym.mechanics.kernels.integrate_block`), observe, reward, flag. The single environment
 calls it with a batch of one and the vector environment with a batch of ``N``, so both produce the

@@ -17,6 +17,7 @@ from releq_gym.envs import ReleqEnv, ReleqVectorEnv
 from releq_gym.envs import layout as lay_module
 from releq_gym.lie import SE2, SE3, SO3
 from releq_gym.mechanics import MechanicalSystem
+from releq_gym.mechanics.kernels import BLOCK
 from releq_gym.mechanics.pose import axis_frame, pose_cost, pose_error, relative_pose
 from releq_gym.systems import planar_body, satellite, underwater_vehicle
 
@@ -167,7 +168,7 @@ def test_se3_pose_error_near_a_half_turn_matches_the_reference():
     assert np.array(_so3_log(*np.eye(3).ravel())).tolist() == [0.0, 0.0, 0.0]
 
 
-@pytest.mark.parametrize("lanes", [64, 37])
+@pytest.mark.parametrize("lanes", [BLOCK, BLOCK // 2 + 5])
 def test_se3_block_evaluation_logs_every_lane(lanes):
     """The block evaluation's rotation vectors, lanes on both sides of pi/2 (the skew and the
     symmetric part, selected per lane in one vector loop) and near pi, in a full and a partial
@@ -175,7 +176,6 @@ def test_se3_block_evaluation_logs_every_lane(lanes):
     import gymnasium as gym
 
     from releq_gym.envs import task_kernels_se3 as tk
-    from releq_gym.mechanics.kernels import BLOCK
 
     config = gym.make("ReleqUnderwaterVehicle-v0").unwrapped._config
     rng = np.random.default_rng(lanes)

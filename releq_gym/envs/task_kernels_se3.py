@@ -81,16 +81,20 @@ _FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_mo
 # the block rows of the integrator's inputs (releq_gym.mechanics.kernels.ROWS_SE3)
 _WG, _WX, _WF = ROWS_SE3["G"], ROWS_SE3["X"], ROWS_SE3["F"]
 # the task's rows over the integrator's dead scratch: inputs g_ref (12: R_ref row-major, p_ref),
-# target, step, clipped action (5); outputs clipped xi (6), clipped pose error (5), pose error
-# (5), speed, transverse, reward, the four costs, diverged, truncated, termination charge
+# target, step; outputs clipped xi (6), clipped pose error (5), pose error (5), speed, transverse,
+# reward, the four costs, diverged, truncated, termination charge. Before the integrator, its
+# first five rows hold the force inputs u = max_force * clipped action (_U)
 _GR = ROWS_SE3["E"]
-_TG, _ST, _A = _GR + 12, _GR + 13, _GR + 14
+_TG, _ST, _U = _GR + 12, _GR + 13, _GR
 _Y, _P, _E = _GR + 19, _GR + 25, _GR + 30
 _SP, _TR, _RW, _C = _GR + 35, _GR + 36, _GR + 37, _GR + 38
 _DV, _TC, _PN = _GR + 42, _GR + 43, _GR + 44
 # per-lane systems: I and I^-1 in the integrator's rows I, IINV, the speed row after them
 _LI, _LV, _LS = ROWS_SE3["I"], ROWS_SE3["IINV"], ROWS_SE3["LANES_WIDTH"]
-_WIDTH = max(_LS + 6, _GR + 45)
+# the clipped action (5), past every row the integrator writes: read by the force, the cost
+# and the outputs
+_A = _LS + 6
+_WIDTH = max(_A + 5, _GR + 45)
 _B = BLOCK
 
 
@@ -105,6 +109,11 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     """Rotation vector of ``R`` (norm in ``[0, pi]``): from the skew part where the angle is at
     most pi/2 (``c = cos t >= 0``), from the symmetric part beyond (accurate near pi).
 
+    The symmetric part: ``(R + R^T)/2 - c I = (1 - c) a a^T``, so with ``p`` the largest diagonal
+    entry (``R_pp - c >= (1 - c)/3 > 0``) and ``m = 1/sqrt((R_pp - c)(1 - c))`` the unit axis is
+    ``a_p = (R_pp - c) m``, ``a_k = (R_pk + R_kp)/2 m``: one square root and one division (a
+    vector division costs as much as a dozen multiplications).
+
     Straight-line code: both parts are computed in every lane and the result selected (the
     symmetric part's pivot too), so that the evaluation's loop stays vectorized when the lanes
     differ (random actions turn many vehicles past pi/2). Each lane's value is that of
@@ -114,23 +123,21 @@ def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     c = 0.5 * (R00 + R11 + R22 - 1.0)
     theta = atan2(s, c)
-    f = theta / s if s > 0.0 else 1.0
-    # c < 0: (R + R^T)/2 - c I = (1 - c) a a^T; a from the column of the largest diagonal entry
-    q = 1.0 / (1.0 - c)
-    d0, d1, d2 = (R00 - c) * q, (R11 - c) * q, (R22 - c) * q
-    s01 = 0.5 * (R01 + R10) * q
-    s02 = 0.5 * (R02 + R20) * q
-    s12 = 0.5 * (R12 + R21) * q
-    p0 = (d0 >= d1) & (d0 >= d2)
-    p1 = (not p0) & (d1 >= d2)
+    skew = c >= 0.0
+    p0 = (R00 >= R11) & (R00 >= R22)
+    p1 = (not p0) & (R11 >= R22)
     p2 = (not p0) & (not p1)
-    ap = math.sqrt(max(d0 if p0 else (d1 if p1 else d2), 0.0))
-    a0 = ap if p0 else (s01 if p1 else s02) / ap
-    a1 = ap if p1 else (s01 if p0 else s12) / ap
-    a2 = ap if p2 else (s02 if p0 else s12) / ap
+    k = (R00 if p0 else (R11 if p1 else R22)) - c
+    # skew: f = theta / s (1 at s = 0); symmetric: m (one division in either case)
+    num = theta if skew else 1.0
+    den = s if skew else math.sqrt(max(k * (1.0 - c), 0.0))
+    f = num / den if den > 0.0 else 1.0
+    s01, s02, s12 = 0.5 * (R01 + R10), 0.5 * (R02 + R20), 0.5 * (R12 + R21)
+    a0 = k * f if p0 else (s01 if p1 else s02) * f
+    a1 = k * f if p1 else (s01 if p0 else s12) * f
+    a2 = k * f if p2 else (s02 if p0 else s12) * f
     if a0 * v0 + a1 * v1 + a2 * v2 < 0.0:
         a0, a1, a2 = -a0, -a1, -a2
-    skew = c >= 0.0
     return (
         f * v0 if skew else theta * a0,
         f * v1 if skew else theta * a1,
@@ -193,16 +200,14 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out,
 
 @nb.njit(**_JIT, inline="always")
 def _force_rows(lanes, P, M, W, i0, nb_):
-    """``F u + f_ext`` into the ``F`` rows (which hold ``f_ext``), with ``u = max_force`` times the
-    clipped action of the ``A`` rows: in a loop over the lanes alone (vectorized) with the shared
-    forces, reading each row's forces from ``M`` with ``lanes`` (a literal)."""
-    mf = P[_P_MAX_FORCE]
+    """``F u + f_ext`` into the ``F`` rows (which hold ``f_ext``), with ``u`` from the ``U``
+    rows: in a loop over the lanes alone (vectorized) with the shared forces, reading each row's
+    forces from ``M`` with ``lanes`` (a literal)."""
     for r in range(6):  # row r of F (read once per row: a loop over the lanes alone)
         q, qm = _P_FORCES + 5 * r, _M_FORCES + 5 * r
         p0, p1, p2, p3, p4 = P[q], P[q + 1], P[q + 2], P[q + 3], P[q + 4]
         for j in range(nb_):
-            u0, u1, u2, u3, u4 = _row5(W, _A, j)
-            u0, u1, u2, u3, u4 = mf * u0, mf * u1, mf * u2, mf * u3, mf * u4
+            u0, u1, u2, u3, u4 = _row5(W, _U, j)
             if lanes:
                 i = i0 + j
                 p0, p1, p2 = M[i, qm], M[i, qm + 1], M[i, qm + 2]
@@ -249,10 +254,13 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     substeps = int(P[_P_SUBSTEPS])
     lanes = M.shape[0] > 0
     diagonal = True
-    for j in range(nb_):  # the rows into the lanes: clipped action (in the A rows), external force
+    mf = P[_P_MAX_FORCE]
+    for j in range(nb_):  # the rows into the lanes: clipped action (A), force inputs (U), f_ext
         i = i0 + j
         for k in range(5):
-            W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
+            a = min(max(action[i, k], -1.0), 1.0)
+            W[(_A + k) * _B + j] = a
+            W[(_U + k) * _B + j] = mf * a
         for r in range(6):
             W[(_WF + r) * _B + j] = state[i, _EXT + r]
             if lanes:
@@ -271,8 +279,6 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     for j in range(nb_):
         i = i0 + j
         _load_task(state, i, W, j, state[i, _STEP] + 1.0)
-        for k in range(5):
-            W[(_A + k) * _B + j] = min(max(action[i, k], -1.0), 1.0)
     _evaluate_lanes(P, W, nb_, lanes)
     _store(P, state, obs, active, i0, nb_, W, True, out, outputs)
 

@@ -32,7 +32,14 @@ def test_quick_run_end_to_end(tmp_path):
     ]
     result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
-    for title in ("(a) Single", "(b) Batched", "(c) SB3 PPO", "(d) Peak memory", "Targets"):
+    for title in (
+        "(a) Single",
+        "(b) Batched",
+        "(c) SB3 PPO",
+        "(d) Peak memory",
+        "(e) SE(3)",
+        "Targets",
+    ):
         assert title in result.stdout
     assert "AMD" in result.stdout or "cpu=" in result.stdout
 
@@ -94,12 +101,30 @@ def test_quick_run_end_to_end(tmp_path):
         assert row["tracemalloc_peak_mib"] > 0
 
     names = [target["name"] for target in results["targets"]]
-    assert len(names) == 2 * len(ids)  # (a) and (c) per id; (b) needs N=1024, not in --quick
+    relative = {t["name"]: t for t in results["targets"] if t["name"].startswith("(e) ")}
+    # (a) and (c) per id; (b) needs N=1024, not in --quick; (e) per SE(3) id, other id and case
+    assert len(names) - len(relative) == 2 * len(ids)
+    groups = {r["env_id"]: r["group"] for r in results["batched"]}
+    se3 = [i for i in ids if groups[i] == "SE(3)"]
+    others = [i for i in ids if groups[i] in ("SE(2)", "SO(3)")]
+    cases = 1 + len(
+        {(r["variant"], r["num_envs"]) for r in results["batched"] if r["env_id"] in ids}
+    )
+    assert se3 and others and len(relative) == len(se3) * len(others) * cases
+    for env_id in se3:  # each is the ratio of the two rates of its case
+        for other in others:
+            got = relative[f"(e) {env_id} single over {other}"]
+            expected = single[env_id]["steps_per_s"] / single[other]["steps_per_s"]
+            assert got["value"] == pytest.approx(expected) and got["target"] == 0.5
+            n = sizes[-1]
+            got = relative[f"(e) {env_id} batched N={n} default over {other}"]
+            rates = batched[(env_id, n, "default")], batched[(other, n, "default")]
+            assert got["value"] == pytest.approx(rates[0]["steps_per_s"] / rates[1]["steps_per_s"])
     assert all(isinstance(target["met"], bool) for target in results["targets"])
 
     markdown = markdown_path.read_text()
     assert markdown.startswith("# Performance benchmark")
-    assert markdown.count("| env |") == 5 and "| target |" in markdown
+    assert markdown.count("| env |") == 6 and "| target |" in markdown
     parts = {row["env_id"]: row for row in results["breakdown"]}
     assert set(parts) == set(ids)
     for row in parts.values():  # the parts add up, each is a positive time

@@ -1,6 +1,6 @@
 """Performance benchmark of the releq_gym environments against Gymnasium's own, in one run.
 
-Run ``python -m experiments.perf`` (about 5 minutes on 2 cores) or ``python -m experiments.perf
+Run ``python -m experiments.perf`` (about 3 minutes on 2 cores) or ``python -m experiments.perf
 --quick`` (seconds; checks that everything runs, the figures mean nothing). Every figure is a
 median over repeats, and the repeats of the environments being compared are interleaved, so
 that the ratios stay meaningful on a shared, noisy machine. Sections:
@@ -10,7 +10,12 @@ that the ratios stay meaningful on a shared, noisy machine. Sections:
     and ``CartPole-v1``. Target: at least 1.5x Pendulum-v1.
 (b) batched environment (``gym.make_vec(..., vectorization_mode=None)``, i.e. the id's
     ``vector_entry_point``) at N = 1, 64, 1024, 8192, environment steps per second (N per
-    ``step()``), next to ``CartPoleVectorEnv`` at the same N. Target: at least 0.35x at N = 1024.
+    ``step()``), next to ``CartPoleVectorEnv`` at the same N; at N = 1024 and 8192 also on one
+    thread (``num_threads=1``) and with the full ``info`` every step (``info="full"``), with the
+    flops per env-step and the GFLOP/s against the machine's float64 peak. Targets
+    (``settings.BATCHED_TARGETS``): 1.0x / 0.65x at N = 1024 / 8192 by default, 0.8x / 0.5x on
+    one thread, 0.75x / 0.45x with the full info; half of those for an SE(3) id.
+(b') where a batched step's time goes on one thread (:mod:`experiments.perf.breakdown`).
 (c) SB3 PPO training throughput: wall-clock environment steps per second of ``PPO.learn`` with
     default hyperparameters, ``torch.set_num_threads(1)``, the same timesteps, on our ids through
     ``releq_gym.sb3.make_vec_env`` (and through SB3's own ``make_vec_env``, DummyVecEnv over
@@ -19,6 +24,9 @@ that the ratios stay meaningful on a shared, noisy machine. Sections:
 (d) peak memory of the batched environment at N = 8192 (creation, reset and steps), in a fresh
     subprocess after a warm-up at N = 2 (so JIT compilation is not counted): ``tracemalloc`` peak
     and resident-set growth (peak RSS minus RSS before creation), next to ``CartPoleVectorEnv``.
+(e) an SE(3) id's env-steps/s over each SE(2) and SO(3) id's in the same run and case (the
+    single environment and every batched cell). Target: at least 0.5
+    (``settings.SE3_RELATIVE_TARGET``).
 
 Outputs: a table on stdout, Markdown in ``experiments/results/perf.md`` (``--markdown``), and
 JSON with every repeat (``--json PATH``, written atomically).

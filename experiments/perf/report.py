@@ -7,9 +7,15 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
-from .settings import BATCHED_TARGETS, SE3_TARGET_FACTOR, SECTIONS, TARGETS
+from .settings import (
+    BATCHED_TARGETS,
+    SE3_RELATIVE_TARGET,
+    SE3_TARGET_FACTOR,
+    SECTIONS,
+    TARGETS,
+)
 
-__all__ = ["machine_info", "print_tables", "tables", "targets", "to_markdown"]
+__all__ = ["machine_info", "print_tables", "se3_relative", "tables", "targets", "to_markdown"]
 
 
 def machine_info() -> dict[str, Any]:
@@ -29,6 +35,35 @@ def machine_info() -> dict[str, Any]:
         **{name: version for name, version in info["versions"].items()},
         "git": None if commit is None else commit[:12] + ("-dirty" if info["git_dirty"] else ""),
     }
+
+
+def se3_relative(results: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each SE(3) id's env-steps/s over each SE(2) and SO(3) id's, in the same run and case: the
+    single environment (section (a)) and every batched cell (variant and N, section (b))."""
+    groups = {r["env_id"]: r.get("group", "-") for r in results.get("batched", [])}
+    rates: dict[tuple[str, int], dict[str, float]] = {}
+    for r in results.get("single", []):
+        rates.setdefault(("single", 1), {})[r["env_id"]] = r["steps_per_s"]
+    for r in results.get("batched", []):
+        case = (str(r.get("variant", "default")), int(r["num_envs"]))
+        rates.setdefault(case, {})[r["env_id"]] = r["steps_per_s"]
+    rows = []
+    for (case, num_envs), by_id in rates.items():
+        for env_id, rate in by_id.items():
+            if groups.get(env_id) != "SE(3)":
+                continue
+            for other, other_rate in by_id.items():
+                if groups.get(other) in ("SE(2)", "SO(3)"):
+                    rows.append(
+                        {
+                            "env_id": env_id,
+                            "over": other,
+                            "case": case,
+                            "num_envs": num_envs,
+                            "ratio": rate / other_rate,
+                        }
+                    )
+    return rows
 
 
 def targets(results: dict[str, Any], ids: Sequence[str]) -> list[dict[str, Any]]:
@@ -62,6 +97,20 @@ def targets(results: dict[str, Any], ids: Sequence[str]) -> list[dict[str, Any]]
                     "name": f"(c) {row['env_id']} PPO vs Pendulum-v1",
                     "value": row["ratio_pendulum"],
                     "target": TARGETS["ppo"],
+                }
+            )
+    for row in se3_relative(results):
+        if row["env_id"] in ids and row["over"] in ids:
+            where = (
+                "single"
+                if row["case"] == "single"
+                else f"batched N={row['num_envs']} {row['case']}"
+            )
+            targets.append(
+                {
+                    "name": f"(e) {row['env_id']} {where} over {row['over']}",
+                    "value": row["ratio"],
+                    "target": SE3_RELATIVE_TARGET,
                 }
             )
     for target in targets:
@@ -166,6 +215,17 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
                     ),  # fmt: skip
                 ]
                 for r in results.get("breakdown", [])
+            ],
+        )
+    )
+    out.append(
+        (
+            "(e) SE(3) against SE(2) and SO(3): an SE(3) id's env-steps/s over each other id's, "
+            "same run and case (single: section (a); batched: section (b))",
+            ["env", "over", "case", "N", "ratio"],
+            [
+                [r["env_id"], r["over"], r["case"], str(r["num_envs"]), _fmt(r["ratio"])]
+                for r in se3_relative(results)
             ],
         )
     )

@@ -10,6 +10,7 @@ __all__ = [
     "BATCHED_TARGETS",
     "BATCH_REFERENCE",
     "BATCH_VARIANTS",
+    "SE3_RELATIVE_TARGET",
     "SE3_TARGET_FACTOR",
     "PPO_REFERENCE",
     "SECTIONS",
@@ -23,6 +24,9 @@ SINGLE_REFERENCES = ("Pendulum-v1", "CartPole-v1")
 BATCH_REFERENCE = "CartPole-v1"  # CartPoleVectorEnv through its vector_entry_point
 PPO_REFERENCE = "Pendulum-v1"
 TARGETS = {"single": 1.5, "ppo": 0.95}
+#: An SE(3) id's env-steps/s over each SE(2) and SO(3) id's, same run and case (single and every
+#: batched cell): at least this.
+SE3_RELATIVE_TARGET = 0.5
 #: The batched variants measured: ``default`` (a plain ``envs.step(actions)``: info built only
 #: when read, the default threads), ``one_thread`` (``num_threads=1``), ``full_info``
 #: (``info="full"``: the batched info built every step).

@@ -45,8 +45,8 @@ def se3_relative(results: dict[str, Any]) -> list[dict[str, Any]]:
     for r in results.get("single", []):
         rates.setdefault(("single", 1), {})[r["env_id"]] = r["steps_per_s"]
     for r in results.get("batched", []):
-        case = (str(r.get("variant", "default")), int(r["num_envs"]))
-        rates.setdefault(case, {})[r["env_id"]] = r["steps_per_s"]
+        cell = (str(r.get("variant", "default")), int(r["num_envs"]))
+        rates.setdefault(cell, {})[r["env_id"]] = r["steps_per_s"]
     rows = []
     for (case, num_envs), by_id in rates.items():
         for env_id, rate in by_id.items():

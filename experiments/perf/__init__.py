@@ -20,7 +20,9 @@ that the ratios stay meaningful on a shared, noisy machine. Sections:
     default hyperparameters, ``torch.set_num_threads(1)``, the same timesteps, on our ids through
     ``releq_gym.sb3.make_vec_env`` (and through SB3's own ``make_vec_env``, DummyVecEnv over
     Monitor-wrapped single environments) against ``Pendulum-v1`` through SB3's ``make_vec_env``.
-    Target: at least 0.95x Pendulum-v1 (the environment is never the bottleneck).
+    Each candidate run comes right after a run of the reference, and its ratio is the median of
+    those pairs (a run takes seconds; the machine's speed drifts over minutes). Target: at least
+    0.95x Pendulum-v1 (the environment is never the bottleneck).
 (d) peak memory of the batched environment at N = 8192 (creation, reset and steps), in a fresh
     subprocess after a warm-up at N = 2 (so JIT compilation is not counted): ``tracemalloc`` peak
     and resident-set growth (peak RSS minus RSS before creation), next to ``CartPoleVectorEnv``.

@@ -66,7 +66,7 @@ def run(
         variants = [n for n in settings.batch_sizes if n in settings.variant_sizes]
         total += settings.repeats * n_ids * (len(BATCH_VARIANTS) - 1) * len(variants)
     if "ppo" in sections:
-        total += settings.ppo_repeats * (1 + 2 * n_ids)
+        total += settings.ppo_repeats * 2 * (2 * n_ids)  # each run paired with a reference run
     if "memory" in sections:
         total += n_ids + 1
     if "breakdown" in sections:

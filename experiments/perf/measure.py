@@ -235,26 +235,47 @@ def _ppo_run(name: str, settings: Settings) -> float:
 def bench_ppo(
     ids: Sequence[str], settings: Settings, tick: Callable[[str], None]
 ) -> list[dict[str, Any]]:
-    names = [PPO_REFERENCE, *ids, *(f"{env_id}@dummy" for env_id in ids)]
+    """PPO throughput of each candidate against the reference, as paired runs.
+
+    A run takes seconds and the machine's speed drifts over a round of all candidates, so every
+    candidate run comes right after a run of the reference (``Pendulum-v1``): a candidate's ratio
+    is the median over repeats of its run over the reference run just before it."""
+    candidates = [*ids, *(f"{env_id}@dummy" for env_id in ids)]
     _ppo_run(PPO_REFERENCE, Settings.quick())  # warm-up: torch kernels, imports
-    samples = _interleaved(
-        names, settings.ppo_repeats, lambda n: _ppo_run(n, settings), lambda n: tick(f"(c) PPO {n}")
-    )
-    reference = _median(samples[PPO_REFERENCE])
-    rows = []
-    for name in names:
+    references: dict[str, list[float]] = {name: [] for name in candidates}
+    samples: dict[str, list[float]] = {name: [] for name in candidates}
+    for _ in range(settings.ppo_repeats):
+        for name in candidates:
+            gc.collect()
+            references[name].append(_ppo_run(PPO_REFERENCE, settings))
+            tick(f"(c) PPO {PPO_REFERENCE}")
+            gc.collect()
+            samples[name].append(_ppo_run(name, settings))
+            tick(f"(c) PPO {name}")
+    every_reference = [value for values in references.values() for value in values]
+    rows = [
+        {
+            "env_id": PPO_REFERENCE,
+            "vec_env": "SB3 make_vec_env (DummyVecEnv+Monitor)",
+            "steps_per_s": _median(every_reference),
+            "ratio_pendulum": 1.0,
+            "samples": every_reference,
+        }
+    ]
+    for name in candidates:
         env_id, _, how = name.partition("@")
         vec_env = "SB3 make_vec_env (DummyVecEnv+Monitor)"
-        if name != PPO_REFERENCE and how != "dummy":
+        if how != "dummy":
             vec_env = "releq_gym.sb3.make_vec_env"
-        value = _median(samples[name])
+        pairs = [c / r for c, r in zip(samples[name], references[name], strict=True)]
         rows.append(
             {
                 "env_id": env_id,
                 "vec_env": vec_env,
-                "steps_per_s": value,
-                "ratio_pendulum": value / reference,
+                "steps_per_s": _median(samples[name]),
+                "ratio_pendulum": _median(pairs),
                 "samples": samples[name],
+                "reference_samples": references[name],
             }
         )
     return rows

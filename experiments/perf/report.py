@@ -285,7 +285,8 @@ def to_markdown(results: dict[str, Any]) -> str:
         "# Performance benchmark",
         "",
         f"`{command}`, {results['started_utc']} UTC, {results['duration_s']:.0f} s. Medians over "
-        f"{settings['repeats']} interleaved repeats (PPO: {settings['ppo_repeats']}, "
+        f"{settings['repeats']} interleaved repeats (PPO: {settings['ppo_repeats']} runs, each after a "
+        f"reference run, "
         f"{settings['ppo_timesteps']} timesteps, {settings['ppo_envs']} env).",
         "",
         f"Machine: {machine['cpu']}, {machine['logical_cores']} logical cores "

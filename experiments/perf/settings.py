@@ -80,7 +80,7 @@ class Settings:
             batch_seconds=0.3,
             variant_sizes=(1024, 8192),
             ppo_timesteps=4096,
-            ppo_repeats=5,  # a PPO run varies by up to a third on a shared machine
+            ppo_repeats=3,  # paired with a reference run each (experiments.perf.measure.bench_ppo)
             ppo_envs=1,
             ppo_overrides={},
             memory_n=8192,

@@ -113,6 +113,33 @@ def test_adaptive_policy_follows_the_faster_mode():
     assert fresh.counts == [0, 0]
 
 
+def test_a_retried_mode_is_judged_on_its_fresh_times():
+    """A mode that lost for a long time and then became the faster one wins its next trial: its
+    old times are dropped at the trial's start (else they would outvote the trial for several
+    re-tries, each waiting twice as long)."""
+    now = [0.0]
+    cost = {"serial": 1.0, "parallel": 3.0}
+
+    def serial(*_):
+        now[0] += cost["serial"]
+        return -1
+
+    def parallel(*_):
+        now[0] += cost["parallel"]
+        return -1
+
+    rows = 2 * threads.PARALLEL_MIN_ROWS
+    policy = threads.AdaptiveThreads(clock=lambda: now[0])
+    for _ in range(1000):
+        policy.run(serial, parallel, (), rows, 2)
+    assert policy.preferred == 0 and policy.retry >= 4 * policy.FIRST_RETRY
+    assert len(policy.times[1]) == policy.TRIAL  # the last trial's times only
+    cost.update(parallel=0.5)
+    for _ in range(policy.countdown + policy.TRIAL):  # to the end of the next trial
+        policy.run(serial, parallel, (), rows, 2)
+    assert policy.preferred == 1 and policy.retry == policy.FIRST_RETRY
+
+
 @pytest.mark.parametrize("perturbation", [0.05, 0.0])  # 0: the compiled autoreset path
 @pytest.mark.parametrize("env_id", IDS)
 def test_every_lane_of_a_block_equals_the_single_environment(env_id, perturbation):

@@ -112,15 +112,18 @@ def _parallel_allowed(rows: int, threads: int) -> bool:
 class AdaptiveThreads:
     """Runs each step on one thread or on ``threads``, whichever has been faster lately.
 
-    Both modes give the same numbers bit for bit; only the wall time differs. Each mode keeps its
-    last :attr:`WINDOW` step times; their medians decide, recomputed every :attr:`WINDOW` steps of
-    a mode and at each re-try. The slower mode is re-tried after :attr:`FIRST_RETRY` steps, then
-    after twice as many each time it is still the slower, up to :attr:`LAST_RETRY` (a bad mode
-    costs at most about 1/64 of the steps at first, 1/4096 later); the preferred mode is dropped as
-    soon as its median exceeds the other's.
+    Both modes give the same numbers bit for bit; only the wall time differs. The preferred mode
+    keeps its last :attr:`WINDOW` step times, their median recomputed every :attr:`WINDOW` steps.
+    The other mode is re-tried after :attr:`FIRST_RETRY` steps, then after twice as many each time
+    it is still the slower, up to :attr:`LAST_RETRY`: a re-try is a *trial* of :attr:`TRIAL`
+    consecutive steps whose median alone stands for that mode (its older times are dropped, so a
+    mode that was slow for a while is judged on how it runs now, not on stale samples). The
+    preferred mode is dropped as soon as its median exceeds the other's. A bad mode costs at most
+    about ``TRIAL / 64`` of the steps at first, ``TRIAL / 4096`` later.
     """
 
     WINDOW = 8
+    TRIAL = 3
     FIRST_RETRY = 64
     LAST_RETRY = 4096
 
@@ -138,7 +141,8 @@ class AdaptiveThreads:
         self.preferred = 1
         self.retry = self.FIRST_RETRY
         self.countdown = 0
-        self._since = [0, 0]
+        self.trial = 0  # steps left in the current trial of the other mode
+        self._since = 0  # steps of the preferred mode since its median was recomputed
         #: Steps run in each mode (one thread, parallel), for the record.
         self.counts = [0, 0]
         #: The threads the last step was given (1, or ``threads`` where they were allowed).
@@ -160,24 +164,40 @@ class AdaptiveThreads:
             self.counts[1] += 1
             self.last_threads = threads
             return run_step(serial, parallel, args, rows, threads)
-        self.countdown -= 1
-        retrying = self.countdown <= 0
-        mode = 1 - self.preferred if retrying else self.preferred
+        if self.trial == 0:
+            self.countdown -= 1
+            if self.countdown <= 0:  # start a trial of the other mode, on fresh times only
+                self.trial = self.TRIAL
+                self.times[1 - self.preferred].clear()
+        trying = self.trial > 0
+        mode = 1 - self.preferred if trying else self.preferred
         self.last_threads = threads if mode else 1
         start = self.clock()
         result = run_step(serial, parallel, args, rows, threads) if mode else serial(*args)
         self.times[mode].append(self.clock() - start)
         self.counts[mode] += 1
-        self._since[mode] += 1
-        if retrying or self._since[mode] >= self.WINDOW:
-            self._since[mode] = 0
-            self.median[mode] = statistics.median(self.times[mode])
-            mine, other = self.median[self.preferred], self.median[1 - self.preferred]
-            if mine is not None and other is not None and other < mine:
-                self.preferred, self.retry = 1 - self.preferred, self.FIRST_RETRY
-                self.countdown = self.retry
-            elif retrying:
-                if mine is not None and other is not None:
-                    self.retry = min(2 * self.retry, self.LAST_RETRY)
-                self.countdown = self.retry
+        if trying:
+            self.trial -= 1
+            if self.trial == 0:
+                self._decide(True)
+        else:
+            self._since += 1
+            if self._since >= self.WINDOW:
+                self._decide(False)
         return result
+
+    def _decide(self, after_trial: bool) -> None:
+        """Switch to the other mode if its median is the lower; after a trial that loses, wait
+        twice as long before the next."""
+        for mode in (0, 1):
+            if self.times[mode]:
+                self.median[mode] = statistics.median(self.times[mode])
+        self._since = 0
+        mine, other = self.median[self.preferred], self.median[1 - self.preferred]
+        if mine is not None and other is not None and other < mine:
+            self.preferred, self.retry = 1 - self.preferred, self.FIRST_RETRY
+            self.countdown = self.retry
+        elif after_trial:
+            if mine is not None and other is not None:
+                self.retry = min(2 * self.retry, self.LAST_RETRY)
+            self.countdown = self.retry

@@ -83,11 +83,9 @@ def test_threads_and_batch_size_change_no_bit(env_id):
     assert min(policy.counts) > 0
 
 
-def test_adaptive_policy_follows_the_faster_mode():
-    """With a clock the two modes advance by fixed amounts: the policy settles on the faster one,
-    re-tries the slower one ever less often, and follows a change of which is faster."""
+def _clocked_modes(cost: dict[str, float]):
+    """A serial and a parallel step that advance a fake clock by ``cost[mode]``, and the clock."""
     now = [0.0]
-    cost = {"serial": 1.0, "parallel": 3.0}
 
     def serial(*_):
         now[0] += cost["serial"]
@@ -97,8 +95,16 @@ def test_adaptive_policy_follows_the_faster_mode():
         now[0] += cost["parallel"]
         return -1
 
+    return serial, parallel, lambda: now[0]
+
+
+def test_adaptive_policy_follows_the_faster_mode():
+    """With a clock the two modes advance by fixed amounts: the policy settles on the faster one,
+    re-tries the slower one ever less often, and follows a change of which is faster."""
+    cost = {"serial": 1.0, "parallel": 3.0}
+    serial, parallel, clock = _clocked_modes(cost)
     rows = 2 * threads.PARALLEL_MIN_ROWS
-    policy = threads.AdaptiveThreads(clock=lambda: now[0])
+    policy = threads.AdaptiveThreads(clock=clock)
     for _ in range(2000):
         assert policy.run(serial, parallel, (), rows, 2) == -1
     assert policy.preferred == 0 and policy.counts[1] < 30  # 64, 128, ... between re-tries
@@ -108,7 +114,7 @@ def test_adaptive_policy_follows_the_faster_mode():
         policy.run(serial, parallel, (), rows, 2)
     assert policy.preferred == 1
     assert policy.counts[1] - before[1] > 2500
-    fresh = threads.AdaptiveThreads(clock=lambda: now[0])
+    fresh = threads.AdaptiveThreads(clock=clock)
     assert fresh.run(serial, parallel, (), threads.PARALLEL_MIN_ROWS, 2) == -1  # too few rows
     assert fresh.counts == [0, 0]
 
@@ -117,19 +123,10 @@ def test_a_retried_mode_is_judged_on_its_fresh_times():
     """A mode that lost for a long time and then became the faster one wins its next trial: its
     old times are dropped at the trial's start (else they would outvote the trial for several
     re-tries, each waiting twice as long)."""
-    now = [0.0]
     cost = {"serial": 1.0, "parallel": 3.0}
-
-    def serial(*_):
-        now[0] += cost["serial"]
-        return -1
-
-    def parallel(*_):
-        now[0] += cost["parallel"]
-        return -1
-
+    serial, parallel, clock = _clocked_modes(cost)
     rows = 2 * threads.PARALLEL_MIN_ROWS
-    policy = threads.AdaptiveThreads(clock=lambda: now[0])
+    policy = threads.AdaptiveThreads(clock=clock)
     for _ in range(1000):
         policy.run(serial, parallel, (), rows, 2)
     assert policy.preferred == 0 and policy.retry >= 4 * policy.FIRST_RETRY

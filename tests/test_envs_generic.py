@@ -58,6 +58,14 @@ def _make(name: str, **kwargs):
     return ReleqEnv(factory(), **{**kw, **kwargs})
 
 
+def test_the_config_flags_a_diagonal_inertia_once():
+    """``P[p_diagonal]``, set by the config, is what the SE(3) step reads instead of checking the
+    matrices per block: 1 on the vehicle's principal axes, 0 in a rotated body frame."""
+    for factory, expected in ((underwater_vehicle, 1.0), (_rotated_vehicle, 0.0)):
+        config = ReleqEnv(factory(), max_force=2.0)._config
+        assert config.params[config.layout.p_diagonal] == expected
+
+
 def test_the_n3_layout_is_the_module_constants():
     lay = lay_module.task_layout(3, 2, 3)
     assert lay == lay_module.LAYOUT_3

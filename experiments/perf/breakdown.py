@@ -38,10 +38,10 @@ __all__ = ["breakdown"]
 
 
 @nb.njit(cache=True)
-def _integrate_blocks(code, se3, I, Iinv, blocks, h, substeps):  # noqa: ANN001, ANN202
+def _integrate_blocks(code, se3, I, Iinv, blocks, h, substeps, diagonal):  # noqa: ANN001, ANN202
     for b in range(blocks.shape[0]):
         if se3:
-            integrate_block_se3(I, Iinv, blocks[b], BLOCK, h, substeps)
+            integrate_block_se3(I, Iinv, blocks[b], BLOCK, h, substeps, False, diagonal)
         else:
             integrate_block(code, I, Iinv, blocks[b], BLOCK, h, substeps)
 
@@ -142,11 +142,14 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
             stack0[b, (rows["X"] + r) * BLOCK : (rows["X"] + r) * BLOCK + xi.shape[0]] = xi[:, r]
     stack = stack0.copy()
     h = config.dt / config.substeps
+    diagonal = bool(config.params[config.layout.p_diagonal])
     width = (task_kernels_se3._WIDTH if se3 else task_kernels._WIDTH) * BLOCK
     evaluation_blocks = np.zeros((blocks, width))
 
     def integrator() -> None:
-        _integrate_blocks(config.code, se3, config.I, config.Iinv, stack, h, config.substeps)
+        _integrate_blocks(
+            config.code, se3, config.I, config.Iinv, stack, h, config.substeps, diagonal
+        )
 
     def evaluation() -> None:
         _evaluate_blocks(config.code, se3, config.params, evaluation_blocks)

@@ -40,7 +40,7 @@ import numpy as np
 
 from ..mechanics import MechanicalSystem
 from ..mechanics.assumptions import DESCRIPTIONS
-from ..mechanics.kernels import SE3_CODE, kernel_arrays
+from ..mechanics.kernels import SE3_CODE, inertia_is_diagonal, kernel_arrays
 from ..mechanics.pose import axis_frame
 from ..validation import (
     ArgumentTypeError,
@@ -285,6 +285,7 @@ class TaskConfig:
         P[lay.p_speed_row : lay.p_speed_row + n] = np.linalg.inv(s.basis)[-1]
         P[lay.p_xi_re : lay.p_xi_re + n] = s.xi_re
         P[lay.p_forces : lay.p_forces + n * m] = np.asarray(s.forces, dtype=float).ravel()
+        P[lay.p_diagonal] = 1.0 if inertia_is_diagonal(self.I, self.Iinv) else 0.0
         phase_table(P, lay.param_width, table, self.dt)
         self.params = P
         self.default_options = ResetOptions(self.initial_speed, self.target_speed)

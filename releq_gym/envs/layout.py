@@ -59,8 +59,9 @@ P_WEIGHTS = 7  # 4: speed, transverse, pose, force
 P_SPEED_ROW = 11  # 3: speed = P[11:14] . xi
 P_XI_RE = 14  # 3
 P_FORCES = 17  # 6: F[r, j] at 17 + 2 r + j  (body forces f_j, dual basis)
-P_PHASE_N = 23  # entries of the phase-clock table that follows the fixed part (0: none)
-PARAM_WIDTH = 24  # the fixed part; the table (cos, sin of t/2 per step count) follows
+P_DIAGONAL = 23  # 1.0 if I and I^-1 are diagonal (set once by the config)
+P_PHASE_N = 24  # entries of the phase-clock table that follows the fixed part (0: none)
+PARAM_WIDTH = 25  # the fixed part; the table (cos, sin of t/2 per step count) follows
 
 # ---------------------------------------------------------------------------- model row
 M_I = 0  # 9: I row-major
@@ -146,6 +147,7 @@ class TaskLayout:
     p_speed_row: int
     p_xi_re: int
     p_forces: int
+    p_diagonal: int
     p_phase_n: int
     param_width: int
     m_I: int
@@ -207,7 +209,7 @@ def task_layout(n: int, m: int, k: int) -> TaskLayout:
     for name, width in (
         ("p_dt", 1), ("p_max_force", 1), ("p_substeps", 1), ("p_max_steps", 1),
         ("p_xi_limit", 1), ("p_pose_limit", n - 1), ("p_weights", 4), ("p_speed_row", n),
-        ("p_xi_re", n), ("p_forces", n * m), ("p_phase_n", 1),
+        ("p_xi_re", n), ("p_forces", n * m), ("p_diagonal", 1), ("p_phase_n", 1),
     ):  # fmt: skip
         col[name] = at
         at += width

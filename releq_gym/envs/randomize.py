@@ -160,9 +160,7 @@ class ParameterRandomizer:
         row[lay.m_Iinv : lay.m_Iinv + n * n] = c.Iinv.ravel()
         row[lay.m_forces : lay.m_forces + n * m] = c.params[lay.p_forces : lay.p_forces + n * m]
         row[lay.m_speed_row : lay.m_speed_row + n] = c.params[lay.p_speed_row : lay.p_speed_row + n]
-        off = ~np.eye(n, dtype=bool)
-        diagonal = not (c.I[off].any() or c.Iinv[off].any())
-        row[lay.m_diagonal] = 1.0 if diagonal else 0.0
+        row[lay.m_diagonal] = c.params[lay.p_diagonal]
         return row
 
 

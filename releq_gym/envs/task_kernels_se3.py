@@ -73,6 +73,7 @@ _P_WEIGHTS = LAYOUT.p_weights
 _P_SPEED_ROW = LAYOUT.p_speed_row
 _P_XI_RE = LAYOUT.p_xi_re
 _P_FORCES = LAYOUT.p_forces
+_P_DIAGONAL = LAYOUT.p_diagonal
 _P_PHASE_N = LAYOUT.p_phase_n
 _PARAM_WIDTH = LAYOUT.param_width
 
@@ -253,7 +254,8 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     nb_ = min(_B, state.shape[0] - i0)
     substeps = int(P[_P_SUBSTEPS])
     lanes = M.shape[0] > 0
-    diagonal = True
+    # the shared matrices' flag (set once by the config), or every lane's (from their rows)
+    diagonal = lanes or P[_P_DIAGONAL] != 0.0
     mf = P[_P_MAX_FORCE]
     for j in range(nb_):  # the rows into the lanes: clipped action (A), force inputs (U), f_ext
         i = i0 + j

@@ -57,8 +57,7 @@ SUPPORTED_GROUPS = {SO3.kernel_code: SO3, SE2.kernel_code: SE2, SE3.kernel_code:
 SE3_CODE = SE3.kernel_code
 #: Lanes per block: 32 float64 per row. A task step's block is 45 rows (11 KiB) for n = 3 and 69
 #: rows (17 KiB) for SE(3); with the block's 32 persistent state rows it reads (10 KiB and 17 KiB)
-#: that is inside a 48 KiB L1 data cache, where 64 lanes were not for SE(3) (35 KiB + 34 KiB; the
-#: vehicle's row traffic then cost about twice as much, ``experiments.perf`` table (b')).
+#: that is inside a 48 KiB L1 data cache (at 64 lanes SE(3)'s would be 35 KiB + 34 KiB).
 BLOCK = 32
 _B = BLOCK
 # No fast-math licence: with any (even only contracting a multiply and an add into a fused
@@ -672,27 +671,35 @@ def _slopes_se3(diagonal, lanes, Iinv, W, j):
 
 
 @nb.njit(**_JIT)
-def integrate_block_se3(I, Iinv, W, nb_, h, substeps, lanes=False, lanes_diagonal=False):
+def inertia_is_diagonal(I, Iinv):
+    """Whether every off-diagonal entry of ``I`` and ``I^{-1}`` is zero (a system constant: the
+    callers compute it once, for the ``diagonal`` flag of :func:`integrate_block_se3`)."""
+    n = I.shape[0]
+    for r in range(n):
+        for c in range(n):
+            if r != c and (I[r, c] != 0.0 or Iinv[r, c] != 0.0):
+                return False
+    return True
+
+
+@nb.njit(**_JIT)
+def integrate_block_se3(I, Iinv, W, nb_, h, substeps, lanes=False, diagonal=False):
     """:func:`integrate_block` on SE(3) (rows :data:`ROWS_SE3`; ``g = (R, p)``, ``p += R V v``).
 
-    A diagonal inertia (the body frame on the principal axes, as the underwater vehicle's) takes a
-    compiled variant whose products with ``I`` and ``I^{-1}`` are the diagonal's six (a fifth of
-    the arithmetic; the same numbers but for the sign of a zero and an infinite velocity's NaN).
+    ``diagonal`` (:func:`inertia_is_diagonal` of the shared matrices, or of every lane's with
+    ``lanes``): a diagonal inertia (the body frame on the principal axes, as the underwater
+    vehicle's) takes a compiled variant whose products with ``I`` and ``I^{-1}`` are the
+    diagonal's six (a fifth of the arithmetic; the same numbers but for the sign of a zero and an
+    infinite velocity's NaN).
 
     ``lanes``: every lane's ``I`` and ``I^{-1}`` from the rows ``ROWS_SE3["I"]`` and
-    ``ROWS_SE3["IINV"]`` (as :func:`integrate_block`), the diagonal variant when
-    ``lanes_diagonal`` (every lane's matrices diagonal)."""
+    ``ROWS_SE3["IINV"]`` (as :func:`integrate_block`)."""
     if lanes:
-        if lanes_diagonal:
+        if diagonal:
             _integrate_se3_lanes_diagonal(I, Iinv, W, nb_, h, substeps)
         else:
             _integrate_se3_lanes_full(I, Iinv, W, nb_, h, substeps)
         return
-    diagonal = True
-    for r in range(6):
-        for c in range(6):
-            if r != c and (I[r, c] != 0.0 or Iinv[r, c] != 0.0):
-                diagonal = False
     if diagonal:
         _integrate_se3_diagonal(I, Iinv, W, nb_, h, substeps)
     else:
@@ -797,6 +804,7 @@ def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
     N = g.shape[0]
     if code == SE3_CODE:
         W = np.empty(_R6_WIDTH * _B)
+        diagonal = inertia_is_diagonal(I, Iinv)
         for i0 in range(0, N, _B):
             nb_ = min(_B, N - i0)
             for j in range(nb_):
@@ -807,7 +815,7 @@ def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
                 for r in range(6):
                     W[(_R6_X + r) * _B + j] = xi[i0 + j, r]
                     W[(_R6_F + r) * _B + j] = Fu[i0 + j, r]
-            integrate_block_se3(I, Iinv, W, nb_, h, substeps)
+            integrate_block_se3(I, Iinv, W, nb_, h, substeps, False, diagonal)
             for j in range(nb_):
                 for r in range(3):
                     for c in range(3):

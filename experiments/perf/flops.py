@@ -4,8 +4,9 @@
 (``task_step_serial.py_func`` and, through the module globals, the ``py_func`` of every compiled
 function it calls) on operands that count their arithmetic: each ``+``, ``-``, ``*``, ``/`` on a
 float is one operation (a fused multiply-add, an explicit ``fma`` call or one in the machine code,
-is the multiply and the add: two), ``sqrt`` one; calls of ``sin``/``cos`` are counted apart (``transcendental``). The count is of the
-formulas as written: the compiler's common-subexpression elimination may execute somewhat fewer.
+is the multiply and the add: two), ``sqrt`` one; calls of ``sin``/``cos`` are counted apart
+(``transcendental``). The count is of the formulas as written: the compiler's
+common-subexpression elimination may execute somewhat fewer.
 
 :func:`peak_gflops` is the machine's float64 peak: cores x clock x SIMD doubles x 2 (a fused
 multiply-add) x FMA units per core (2 assumed, as on Intel Xeon Scalable and AMD Zen 4), from

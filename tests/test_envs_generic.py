@@ -195,8 +195,9 @@ def test_se3_block_evaluation_logs_every_lane(lanes):
         angle = [rng.uniform(0, math.pi), math.pi - 10.0 ** rng.uniform(-10, -6)][j % 2]
         R_ref = np.asarray(SO3.exp(rng.normal(size=3)))
         R = R_ref @ np.asarray(SO3.exp(angle * axis))
-        W[[(tk._GR + k) * BLOCK + j for k in range(9)]] = R_ref.ravel()
-        W[[(tk._WG + k) * BLOCK + j for k in range(9)]] = R.ravel()
+        # R's rows in the rows of (R | p), row-major
+        W[[(tk._GR + 4 * r + c) * BLOCK + j for r in range(3) for c in range(3)]] = R_ref.ravel()
+        W[[(tk._WG + 4 * r + c) * BLOCK + j for r in range(3) for c in range(3)]] = R.ravel()
         expected.append(SO3.log(R_ref.T @ R))
     tk._evaluate_lanes(config.params, W, lanes, False)
     got = np.array([[W[(tk._E + k) * BLOCK + j] for k in range(3)] for j in range(lanes)])

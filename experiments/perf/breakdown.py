@@ -131,7 +131,8 @@ def _one(env_id: str, num_envs: int, repeats: int, calls: int) -> dict[str, Any]
     se3 = config.code == SE3_CODE
     rows = ROWS_SE3 if se3 else ROWS_3
     block0 = np.zeros(rows["LANES_WIDTH"] * BLOCK)
-    for r in (0, 4, 8):  # g = identity (R row-major first in both layouts)
+    # g = identity: R's diagonal rows (R row-major; on SE(3) rows of (R | p))
+    for r in (0, 5, 10) if se3 else (0, 4, 8):
         block0[(rows["G"] + r) * BLOCK : (rows["G"] + r + 1) * BLOCK] = 1.0
     for r in range(system.n):
         block0[(rows["F"] + r) * BLOCK : (rows["F"] + r + 1) * BLOCK] = force[r]

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._numba import nb
+from .._transpose import transpose8
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
 from .layout import task_layout
 from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows
@@ -79,24 +80,56 @@ _PARAM_WIDTH = LAYOUT.param_width
 
 _JIT: dict[str, Any] = dict(cache=True, fastmath=False, nogil=True, error_model="numpy")
 _FAST_JIT: dict[str, Any] = dict(cache=True, fastmath=FAST, nogil=True, error_model="numpy")
-# the block rows of the integrator's inputs (releq_gym.mechanics.kernels.ROWS_SE3)
+# the block rows of the integrator's inputs (releq_gym.mechanics.kernels.ROWS_SE3: g's top three
+# rows (R | p) row-major, the order of the state row's columns 0..11)
 _WG, _WX, _WF = ROWS_SE3["G"], ROWS_SE3["X"], ROWS_SE3["F"]
-# the task's rows over the integrator's dead scratch: inputs g_ref (12: R_ref row-major, p_ref),
-# target, step; outputs clipped xi (6), clipped pose error (5), pose error (5), speed, transverse,
-# reward, the four costs, diverged, truncated, termination charge. Before the integrator, its
-# first five rows hold the force inputs u = max_force * clipped action (_U)
+# The task's rows over the integrator's dead scratch (loaded or computed after it):
+# * GR (12): g_ref's top three rows, row-major (as G);
+# * O (23): the state row's columns step .. termination charge in their order (step, target,
+#   reward, speed, transverse, pose error (5), the four costs, force (5), terminated, truncated,
+#   diverged, charge), so that they go back to the row as whole groups of 8 columns;
+# * Q (14): the observation's columns in their order (clipped xi (6), target, phase clock (2),
+#   clipped pose error (5)).
+# Before the integrator, the first five rows hold the force inputs u = max_force * clipped action.
 _GR = ROWS_SE3["E"]
-_TG, _ST, _U = _GR + 12, _GR + 13, _GR
-_Y, _P, _E = _GR + 19, _GR + 25, _GR + 30
-_SP, _TR, _RW, _C = _GR + 35, _GR + 36, _GR + 37, _GR + 38
-_DV, _TC, _PN = _GR + 42, _GR + 43, _GR + 44
+_U = _GR
+_O = _GR + 12
+_ST, _TG, _RW = _O, _O + LAYOUT.col_target - _STEP, _O + LAYOUT.col_reward - _STEP
+_SP, _TR = _O + LAYOUT.col_speed - _STEP, _O + LAYOUT.col_transverse - _STEP
+_E, _C = _O + LAYOUT.col_pose - _STEP, _O + LAYOUT.col_cost_speed - _STEP
+_FO, _TM = _O + LAYOUT.col_force - _STEP, _O + LAYOUT.col_terminated - _STEP
+_TC, _DV = _O + LAYOUT.col_truncated - _STEP, _O + LAYOUT.col_diverged - _STEP
+_PN = _O + LAYOUT.col_penalty - _STEP
+_OUTPUTS = LAYOUT.col_penalty + 1 - _STEP  # 23 rows
+_Q = _O + _OUTPUTS
+_OBS_AT = LAYOUT.observation_layout
+_Y, _QT = _Q + _OBS_AT["xi"].start, _Q + _OBS_AT["target"].start
+_PC, _P = _Q + _OBS_AT["phase"].start, _Q + _OBS_AT["pose"].start
+_OBS_DIM = LAYOUT.obs_dim  # 14
 # per-lane systems: I and I^-1 in the integrator's rows I, IINV, the speed row after them
 _LI, _LV, _LS = ROWS_SE3["I"], ROWS_SE3["IINV"], ROWS_SE3["LANES_WIDTH"]
 # the clipped action (5), past every row the integrator writes: read by the force, the cost
 # and the outputs
 _A = _LS + 6
-_WIDTH = max(_A + 5, _GR + 45)
+_WIDTH = max(_A + 5, _Q + _OBS_DIM)
 _B = BLOCK
+# Groups of 8 lanes move between the state rows and the block's rows as 8x8 transposes
+# (releq_gym._transpose; the element-wise loops below do the partial groups and inactive lanes).
+# The column groups and their masks follow from the layout, checked here once.
+if not (
+    LAYOUT.col_g == 0 and _XI == 16 and _G_REF == 22 and _EXT + 6 == LAYOUT.state_width
+    and _EXT >= 2 and _OBS_DIM == 14 and _OUTPUTS == 23 and _EXT == _PN - _O + _STEP + 1
+    and _QT == _Q + 6 and _P == _Q + 9
+):  # fmt: skip
+    raise ImportError("task_kernels_se3: the SE(3) layout no longer matches its transposes")
+_T8 = transpose8()  # 8 columns to 8 rows (or back)
+_T8_ROWS4 = transpose8(rows=0x0F)  # only the first 4 of the 8 (g's third row)
+_T8_ROWS6 = transpose8(rows=0x3F)  # the first 6 (xi)
+_T8_ROWS_LAST6 = transpose8(rows=0xFC)  # the last 6 (f_ext, the row's last 6 columns)
+_T8_KEEP4 = transpose8(keep=0x0F)  # into the row: only the first 4 columns of 8 change
+_T8_KEEP6 = transpose8(keep=0x3F)
+_T8_KEEP7 = transpose8(keep=0x7F)
+_T8_OBS = transpose8(float32=True)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -230,22 +263,39 @@ def _forces_lanes(P, M, W, i0, nb_):
 
 @nb.njit(**_JIT, inline="always")
 def _load_state(state, i, W, j):
-    for r in range(3):
-        for c in range(3):
-            W[(_WG + 3 * r + c) * _B + j] = state[i, 4 * r + c]
-        W[(_WG + 9 + r) * _B + j] = state[i, 4 * r + 3]
+    for k in range(12):
+        W[(_WG + k) * _B + j] = state[i, k]
     for r in range(6):
         W[(_WX + r) * _B + j] = state[i, _XI + r]
 
 
 @nb.njit(**_JIT, inline="always")
+def _load_state8(state, i, W, j):
+    """:func:`_load_state` and ``f_ext`` of rows ``i .. i + 7`` into lanes ``j .. j + 7``."""
+    s, w = i * state.shape[1], state.shape[1]
+    _T8(state, s, w, W, _WG * _B + j, _B)
+    _T8_ROWS4(state, s + 8, w, W, (_WG + 8) * _B + j, _B)
+    _T8_ROWS6(state, s + _XI, w, W, _WX * _B + j, _B)
+    _T8_ROWS_LAST6(state, s + _EXT - 2, w, W, (_WF - 2) * _B + j, _B)
+
+
+@nb.njit(**_JIT, inline="always")
 def _load_task(state, i, W, j, step):
-    for r in range(3):
-        for c in range(3):
-            W[(_GR + 3 * r + c) * _B + j] = state[i, _G_REF + 4 * r + c]
-        W[(_GR + 9 + r) * _B + j] = state[i, _G_REF + 4 * r + 3]
+    for k in range(12):
+        W[(_GR + k) * _B + j] = state[i, _G_REF + k]
     W[_TG * _B + j] = state[i, _TARGET]
     W[_ST * _B + j] = step
+
+
+@nb.njit(**_JIT, inline="always")
+def _load_task8(state, i, W, j):
+    """:func:`_load_task` of rows ``i .. i + 7`` into lanes ``j .. j + 7``, one step on."""
+    s, w = i * state.shape[1], state.shape[1]
+    _T8(state, s + _G_REF, w, W, _GR * _B + j, _B)
+    _T8_ROWS4(state, s + _G_REF + 8, w, W, (_GR + 8) * _B + j, _B)
+    for k in range(8):
+        W[_TG * _B + j + k] = state[i + k, _TARGET]
+        W[_ST * _B + j + k] = state[i + k, _STEP] + 1.0
 
 
 @nb.njit(**_JIT, inline="always")
@@ -257,18 +307,22 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     # the shared matrices' flag (set once by the config), or every lane's (from their rows)
     diagonal = lanes or P[_P_DIAGONAL] != 0.0
     mf = P[_P_MAX_FORCE]
-    for j in range(nb_):  # the rows into the lanes: clipped action (A), force inputs (U), f_ext
+    for j in range(0, nb_ - 7, 8):
+        _load_state8(state, i0 + j, W, j)
+    for j in range(nb_ & ~7, nb_):
+        i = i0 + j
+        _load_state(state, i, W, j)
+        for r in range(6):
+            W[(_WF + r) * _B + j] = state[i, _EXT + r]
+    for j in range(nb_):  # the clipped action (A), the force inputs (U), per-lane systems
         i = i0 + j
         for k in range(5):
             a = min(max(action[i, k], -1.0), 1.0)
             W[(_A + k) * _B + j] = a
             W[(_U + k) * _B + j] = mf * a
-        for r in range(6):
-            W[(_WF + r) * _B + j] = state[i, _EXT + r]
-            if lanes:
-                W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
-        _load_state(state, i, W, j)
         if lanes:
+            for r in range(6):
+                W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
             for k in range(36):
                 W[(_LI + k) * _B + j] = M[i, _M_I + k]
                 W[(_LV + k) * _B + j] = M[i, _M_IINV + k]
@@ -278,7 +332,9 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     else:
         _forces(P, M, W, i0, nb_)
     integrate_block_se3(I, Iinv, W, nb_, P[_P_DT] / substeps, substeps, lanes, diagonal)
-    for j in range(nb_):
+    for j in range(0, nb_ - 7, 8):
+        _load_task8(state, i0 + j, W, j)
+    for j in range(nb_ & ~7, nb_):
         i = i0 + j
         _load_task(state, i, W, j, state[i, _STEP] + 1.0)
     _evaluate_lanes(P, W, nb_, lanes)
@@ -286,55 +342,80 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
 
 
 @nb.njit(**_JIT, inline="always")
+def _all_active(active, i):
+    return (
+        active[i] & active[i + 1] & active[i + 2] & active[i + 3]
+        & active[i + 4] & active[i + 5] & active[i + 6] & active[i + 7]
+    )  # fmt: skip
+
+
+@nb.njit(**_JIT, inline="always")
 def _store(P, state, obs, active, i0, nb_, W, stepped, out, outputs):
-    """Write lanes back into the active rows (see ``task_kernels._store``)."""
+    """Write lanes back into the active rows (see ``task_kernels._store``); after a step, groups
+    of 8 active lanes as transposes."""
     last = -1.0
     phase_c, phase_s = 1.0, 0.0
-    for j in range(nb_):
-        i = i0 + j
-        if not active[i]:
-            continue
-        if stepped:
-            for r in range(3):
-                for c in range(3):
-                    state[i, 4 * r + c] = W[(_WG + 3 * r + c) * _B + j]
-                state[i, 4 * r + 3] = W[(_WG + 9 + r) * _B + j]
-            for r in range(6):
-                state[i, _XI + r] = W[(_WX + r) * _B + j]
-            out[0, i] = W[_RW * _B + j]
-            out[1, i] = W[_DV * _B + j]
-            out[2, i] = W[_TC * _B + j]
+    for j in range(nb_):  # the phase clock's rows (Q)
         step = W[_ST * _B + j]
-        state[i, _STEP] = step
-        if outputs:
-            _store_outputs(P, state, i, W, j, stepped)
         if step != last:
             phase_c, phase_s = phase_clock(P, _P_PHASE_N, _PARAM_WIDTH, step, P[_P_DT])
             last = step
+        W[_PC * _B + j] = phase_c
+        W[(_PC + 1) * _B + j] = phase_s
+    w, ow = state.shape[1], obs.shape[1]
+    j = 0
+    while j < nb_:
+        i = i0 + j
+        if stepped and j + 8 <= nb_ and _all_active(active, i):
+            s = i * w
+            _T8(W, _WG * _B + j, _B, state, s, w)
+            _T8_KEEP4(W, (_WG + 8) * _B + j, _B, state, s + 8, w)
+            _T8_KEEP6(W, _WX * _B + j, _B, state, s + _XI, w)
+            if outputs:
+                _T8(W, _O * _B + j, _B, state, s + _STEP, w)
+                _T8(W, (_O + 8) * _B + j, _B, state, s + _STEP + 8, w)
+                _T8_KEEP7(W, (_O + 16) * _B + j, _B, state, s + _STEP + 16, w)
+            _T8_OBS(W, _Q * _B + j, _B, obs, i * ow, ow)
+            _T8_OBS(W, (_Q + 6) * _B + j, _B, obs, i * ow + 6, ow)
+            for k in range(8):
+                if not outputs:
+                    state[i + k, _STEP] = W[_ST * _B + j + k]
+                out[0, i + k] = W[_RW * _B + j + k]
+                out[1, i + k] = W[_DV * _B + j + k]
+                out[2, i + k] = W[_TC * _B + j + k]
+            j += 8
+            continue
+        if active[i]:
+            _store_lane(P, state, obs, i, W, j, stepped, out, outputs)
+        j += 1
+
+
+@nb.njit(**_JIT, inline="always")
+def _store_lane(P, state, obs, i, W, j, stepped, out, outputs):
+    """Lane ``j`` into row ``i``, element by element."""
+    if stepped:
+        for k in range(12):
+            state[i, k] = W[(_WG + k) * _B + j]
         for r in range(6):
-            obs[i, r] = W[(_Y + r) * _B + j]
-        obs[i, 6] = W[_TG * _B + j]
-        obs[i, 7], obs[i, 8] = phase_c, phase_s
-        for r in range(5):
-            obs[i, 9 + r] = W[(_P + r) * _B + j]
+            state[i, _XI + r] = W[(_WX + r) * _B + j]
+        out[0, i] = W[_RW * _B + j]
+        out[1, i] = W[_DV * _B + j]
+        out[2, i] = W[_TC * _B + j]
+    state[i, _STEP] = W[_ST * _B + j]
+    if outputs:
+        _store_outputs(P, state, i, W, j, stepped)
+    for r in range(_OBS_DIM):
+        obs[i, r] = W[(_Q + r) * _B + j]
 
 
 @nb.njit(**_JIT, inline="always")
 def _store_outputs(P, state, i, W, j, stepped):
-    """The output columns of row ``i`` from lane ``j`` (see ``task_kernels._store_outputs``)."""
-    mf = P[_P_MAX_FORCE]
-    for k in range(5):
-        state[i, _FORCE + k] = mf * W[(_A + k) * _B + j]
-        state[i, _POSE + k] = W[(_E + k) * _B + j]
-    state[i, _SPEED] = W[_SP * _B + j]
-    state[i, _TRANSVERSE] = W[_TR * _B + j]
-    for k in range(4):
-        state[i, _COST + k] = W[(_C + k) * _B + j]
-    state[i, _REWARD] = W[_RW * _B + j] if stepped else 0.0
-    state[i, _DIVERGED] = W[_DV * _B + j]
-    state[i, _TERMINATED] = W[_DV * _B + j]
-    state[i, _TRUNCATED] = W[_TC * _B + j]
-    state[i, _PENALTY] = W[_PN * _B + j]
+    """The output columns of row ``i`` from lane ``j`` (see ``task_kernels._store_outputs``):
+    the rows ``O`` but the step count, and no reward before a step."""
+    for r in range(1, _OUTPUTS):
+        state[i, _STEP + r] = W[(_O + r) * _B + j]
+    if not stepped:
+        state[i, _REWARD] = 0.0
 
 
 @nb.njit(**_JIT, inline="always")
@@ -342,13 +423,13 @@ def _relative_rotation(W, j):
     """``R_h = R_ref^T R`` of lane ``j`` (a 9-tuple, row-major)."""
     a = (
         W[_GR * _B + j], W[(_GR + 1) * _B + j], W[(_GR + 2) * _B + j],
-        W[(_GR + 3) * _B + j], W[(_GR + 4) * _B + j], W[(_GR + 5) * _B + j],
-        W[(_GR + 6) * _B + j], W[(_GR + 7) * _B + j], W[(_GR + 8) * _B + j],
+        W[(_GR + 4) * _B + j], W[(_GR + 5) * _B + j], W[(_GR + 6) * _B + j],
+        W[(_GR + 8) * _B + j], W[(_GR + 9) * _B + j], W[(_GR + 10) * _B + j],
     )  # fmt: skip
     b = (
         W[_WG * _B + j], W[(_WG + 1) * _B + j], W[(_WG + 2) * _B + j],
-        W[(_WG + 3) * _B + j], W[(_WG + 4) * _B + j], W[(_WG + 5) * _B + j],
-        W[(_WG + 6) * _B + j], W[(_WG + 7) * _B + j], W[(_WG + 8) * _B + j],
+        W[(_WG + 4) * _B + j], W[(_WG + 5) * _B + j], W[(_WG + 6) * _B + j],
+        W[(_WG + 8) * _B + j], W[(_WG + 9) * _B + j], W[(_WG + 10) * _B + j],
     )  # fmt: skip
     return (
         a[0] * b[0] + a[3] * b[3] + a[6] * b[6],
@@ -371,14 +452,14 @@ def _evaluate_lanes(P, W, nb_, lanes):
         h = _relative_rotation(W, j)
         e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])
         W[_E * _B + j], W[(_E + 1) * _B + j], W[(_E + 2) * _B + j] = e0, e1, e2
-        dx = W[(_WG + 9) * _B + j] - W[(_GR + 9) * _B + j]
-        dy = W[(_WG + 10) * _B + j] - W[(_GR + 10) * _B + j]
+        dx = W[(_WG + 3) * _B + j] - W[(_GR + 3) * _B + j]
+        dy = W[(_WG + 7) * _B + j] - W[(_GR + 7) * _B + j]
         dz = W[(_WG + 11) * _B + j] - W[(_GR + 11) * _B + j]
         W[(_E + 3) * _B + j] = (
-            W[(_GR + 1) * _B + j] * dx + W[(_GR + 4) * _B + j] * dy + W[(_GR + 7) * _B + j] * dz
+            W[(_GR + 1) * _B + j] * dx + W[(_GR + 5) * _B + j] * dy + W[(_GR + 9) * _B + j] * dz
         )
         W[(_E + 4) * _B + j] = (
-            W[(_GR + 2) * _B + j] * dx + W[(_GR + 5) * _B + j] * dy + W[(_GR + 8) * _B + j] * dz
+            W[(_GR + 2) * _B + j] * dx + W[(_GR + 6) * _B + j] * dy + W[(_GR + 10) * _B + j] * dz
         )
     if lanes:
         _costs_lanes(P, W, nb_)
@@ -422,6 +503,7 @@ def _costs_body(lanes, P, W, nb_):
     z3, z4, z5 = P[_P_XI_RE + 3], P[_P_XI_RE + 4], P[_P_XI_RE + 5]
     m0, m1, m2 = P[_P_POSE_LIMIT], P[_P_POSE_LIMIT + 1], P[_P_POSE_LIMIT + 2]
     m3, m4 = P[_P_POSE_LIMIT + 3], P[_P_POSE_LIMIT + 4]
+    mf = P[_P_MAX_FORCE]
     for j in range(nb_):
         x0, x1, x2, x3, x4, x5 = _row6(W, _WX, j)
         if lanes:
@@ -470,8 +552,12 @@ def _costs_body(lanes, P, W, nb_):
         W[(_C + 2) * _B + j] = cost_pose
         W[(_C + 3) * _B + j] = cost_force
         W[_DV * _B + j] = 1.0 if diverged else 0.0
+        W[_TM * _B + j] = 1.0 if diverged else 0.0
         W[_TC * _B + j] = 1.0 if step >= max_steps else 0.0
         W[_PN * _B + j] = penalty
+        W[_QT * _B + j] = target
+        W[_FO * _B + j], W[(_FO + 1) * _B + j], W[(_FO + 2) * _B + j] = mf * a0, mf * a1, mf * a2
+        W[(_FO + 3) * _B + j], W[(_FO + 4) * _B + j] = mf * a3, mf * a4
 
 
 @nb.njit(**_FAST_JIT)

@@ -8,7 +8,7 @@ with the same straight-line arithmetic in each lane, at constant distances betwe
 compiler turns it into packed SIMD code (``vfmadd...pd``; ``tests/test_kernel_vectorized.py``
 checks the machine code), and a block's whole state stays in the L1 cache through all substeps
 and stages. Row offsets: :data:`ROWS_3` (SO(3), SE(2): 3-vectors, 3x3 matrices) and
-:data:`ROWS_SE3` (SE(3): 6-vectors, ``g`` as ``R`` row-major and ``p``).
+:data:`ROWS_SE3` (SE(3): 6-vectors, ``g``'s top three rows ``(R | p)`` row-major).
 
 **Exponentials.** In the vector lanes every stage's exponential takes its Taylor series in
 ``t^2`` (``t`` the rotation angle; 10 terms, truncation error below 3e-20 relative for
@@ -83,7 +83,8 @@ ROWS_3 = dict(G=0, X=9, F=12, E=15, TH=24, LA=27, L=30, KS=33, JS=36, T2=39, WID
 #: With per-lane systems (``lanes=True``), each lane's ``I`` and ``I^{-1}`` (row-major) are read
 #: from the rows ``I`` and ``IINV`` after the scratch (``LANES_WIDTH`` rows in all).
 ROWS_3.update(I=40, IINV=49, LANES_WIDTH=58)
-#: Row offsets of a block for SE(3): ``G`` (12: ``R`` row-major, then ``p``), ``X`` (6), ``F``
+#: Row offsets of a block for SE(3): ``G`` (12: the top three rows of ``g``, ``(R | p)``, row-major:
+#: ``R_00 R_01 R_02 p_0 R_10 ...``, the order of the state row's columns), ``X`` (6), ``F``
 #: (6), then the scratch rows of :data:`ROWS_3` at widths 12 (``E``: ``R`` and ``V(omega) v``)
 #: and 6.
 ROWS_SE3 = dict(G=0, X=12, F=18, E=24, TH=36, LA=42, L=48, KS=54, JS=60, T2=66, WIDTH=67)
@@ -786,9 +787,9 @@ def _integrate_se3(diagonal, lanes, I, Iinv, W, nb_, h, substeps):
             )
             _set6(W, _R6_X, j, x0, x1, x2, x3, x4, x5)
             for r in range(3):
-                q = (_R6_G + 3 * r) * _B + j
+                q = (_R6_G + 4 * r) * _B + j
                 g0, g1, g2 = W[q], W[q + _B], W[q + 2 * _B]
-                p = (_R6_G + 9 + r) * _B + j
+                p = q + 3 * _B
                 W[p] += _dot3(g0, g1, g2, E[9], E[10], E[11])
                 W[q] = _dot3(g0, g1, g2, E[0], E[3], E[6])
                 W[q + _B] = _dot3(g0, g1, g2, E[1], E[4], E[7])
@@ -809,18 +810,16 @@ def rkmk4_batch(code, I, Iinv, g, xi, Fu, dt, substeps):
             nb_ = min(_B, N - i0)
             for j in range(nb_):
                 for r in range(3):
-                    for c in range(3):
-                        W[(_R6_G + 3 * r + c) * _B + j] = g[i0 + j, r, c]
-                    W[(_R6_G + 9 + r) * _B + j] = g[i0 + j, r, 3]
+                    for c in range(4):
+                        W[(_R6_G + 4 * r + c) * _B + j] = g[i0 + j, r, c]
                 for r in range(6):
                     W[(_R6_X + r) * _B + j] = xi[i0 + j, r]
                     W[(_R6_F + r) * _B + j] = Fu[i0 + j, r]
             integrate_block_se3(I, Iinv, W, nb_, h, substeps, False, diagonal)
             for j in range(nb_):
                 for r in range(3):
-                    for c in range(3):
-                        g[i0 + j, r, c] = W[(_R6_G + 3 * r + c) * _B + j]
-                    g[i0 + j, r, 3] = W[(_R6_G + 9 + r) * _B + j]
+                    for c in range(4):
+                        g[i0 + j, r, c] = W[(_R6_G + 4 * r + c) * _B + j]
                 for r in range(6):
                     xi[i0 + j, r] = W[(_R6_X + r) * _B + j]
         return

@@ -119,7 +119,7 @@ def transpose8(rows: int = 0xFF, keep: int = 0xFF, float32: bool = False) -> Cal
         return sig, codegen
 
     typing.__name__ = f"transpose8_{rows:02x}_{keep:02x}_{'f32' if float32 else 'f64'}"
-    return intrinsic(typing)  # type: ignore[no-any-return]
+    return intrinsic(typing)
 
 
 def _prefetch_typing(typingctx: Any, array: Any, offset: Any, write: Any) -> Any:

@@ -124,6 +124,7 @@ if not (
     raise ImportError("task_kernels_se3: the SE(3) layout no longer matches its transposes")
 _T8 = transpose8()  # 8 columns to 8 rows (or back)
 _T8_ROWS4 = transpose8(rows=0x0F)  # only the first 4 of the 8 (g's third row)
+_T8_ROWS5 = transpose8(rows=0x1F)  # the first 5 (the action, rows of 5 side by side)
 _T8_ROWS6 = transpose8(rows=0x3F)  # the first 6 (xi)
 _T8_ROWS_LAST6 = transpose8(rows=0xFC)  # the last 6 (f_ext, the row's last 6 columns)
 _T8_KEEP4 = transpose8(keep=0x0F)  # into the row: only the first 4 columns of 8 change
@@ -304,6 +305,14 @@ def _load_state8(state, i, W, j):
 
 
 @nb.njit(**_JIT, inline="always")
+def _load_action(action, i, W, j, lanes):
+    """The actions of rows ``i .. i + lanes - 1`` into lanes ``j ..`` of the rows ``A``."""
+    for q in range(lanes):
+        for k in range(5):
+            W[(_A + k) * _B + j + q] = action[i + q, k]
+
+
+@nb.njit(**_JIT, inline="always")
 def _load_task(state, i, W, j, step):
     for k in range(12):
         W[(_GR + k) * _B + j] = state[i, _G_REF + k]
@@ -332,19 +341,26 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     diagonal = lanes or P[_P_DIAGONAL] != 0.0
     mf = P[_P_MAX_FORCE]
     for j in range(0, nb_ - 7, 8):
-        _load_state8(state, i0 + j, W, j)
+        i = i0 + j
+        _load_state8(state, i, W, j)
+        if (i + 7) * 5 + 8 <= action.size:  # 8 values from each row stay inside the array
+            _T8_ROWS5(action, i * 5, 5, W, _A * _B + j, _B)
+        else:
+            _load_action(action, i, W, j, 8)
     for j in range(nb_ & ~7, nb_):
         i = i0 + j
         _load_state(state, i, W, j)
         for r in range(6):
             W[(_WF + r) * _B + j] = state[i, _EXT + r]
-    for j in range(nb_):  # the clipped action (A), the force inputs (U), per-lane systems
-        i = i0 + j
+        _load_action(action, i, W, j, 1)
+    for j in range(nb_):  # the clipped action (A) and the force inputs (U)
         for k in range(5):
-            a = min(max(action[i, k], -1.0), 1.0)
+            a = min(max(W[(_A + k) * _B + j], -1.0), 1.0)
             W[(_A + k) * _B + j] = a
             W[(_U + k) * _B + j] = mf * a
-        if lanes:
+    if lanes:  # per-lane systems
+        for j in range(nb_):
+            i = i0 + j
             for r in range(6):
                 W[(_LS + r) * _B + j] = M[i, _M_SPEED_ROW + r]
             for k in range(36):

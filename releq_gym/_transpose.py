@@ -1,5 +1,6 @@
-"""``transpose8``: an 8x8 float64 transpose between row-major arrays, as packed loads, shuffles
-and stores, for compiled code.
+"""Moving environments' rows into and out of the kernels' blocks, for compiled code:
+``transpose8``, an 8x8 float64 transpose between row-major arrays as packed loads, shuffles and
+stores, and ``prefetch``, a cache hint.
 
 The task kernels move each environment's state between its row of the state array (one row per
 environment, columns side by side) and the block's structure of arrays (one row of lanes per

@@ -181,8 +181,7 @@ def atan2(y, x):
     several times faster than its call (the task kernels' pose errors use it).
 
     Reduction to ``t = min(|x|, |y|) / max(|x|, |y|)`` in ``[0, 1]``, then to ``|u| <= tan(pi/8)``
-    by ``atan t = pi/4 + atan((t - 1) / (t + 1))`` (formed as ``(min - max) / (min + max)``, one
-    division for either case); ``atan u = u + u z P(z) / Q(z)``, ``z = u^2``,
+    by ``atan t = pi/4 + atan((t - 1) / (t + 1))``; ``atan u = u + u z P(z) / Q(z)``, ``z = u^2``,
     with Cephes' degree-4/5 rational approximation; the quadrant from the signs (of ``x``
     including ``-0.0``, as libm: ``atan2(+-0, -0) = +-pi``). NaN in, NaN out.
     """
@@ -190,12 +189,9 @@ def atan2(y, x):
     swap = ay > ax
     num = ax if swap else ay
     den = ay if swap else ax
-    # t = num / den; where t > tan(pi/8), u = (t - 1) / (t + 1) = (num - den) / (num + den):
-    # one division either way
-    reduce = num > 0.41421356237309503 * den
-    top = num - den if reduce else num
-    bottom = num + den if reduce else den
-    u = top / bottom if bottom != 0.0 else 0.0  # 0 only when both are; NaN stays NaN
+    t = num / den if den != 0.0 else 0.0  # den is 0 only when both are; NaN stays NaN
+    reduce = t > 0.41421356237309503  # tan(pi/8)
+    u = (t - 1.0) / (t + 1.0) if reduce else t
     z = u * u
     p = -8.750608600031904122785e-1 * z - 1.615753718733365076637e1
     p = p * z - 7.500855792314704667340e1

@@ -1,6 +1,5 @@
-"""Moving environments' rows into and out of the kernels' blocks, for compiled code:
-``transpose8``, an 8x8 float64 transpose between row-major arrays as packed loads, shuffles and
-stores, and ``prefetch``, a cache hint.
+"""``transpose8``: an 8x8 float64 transpose between row-major arrays, as packed loads, shuffles
+and stores, for compiled code (moving environments' rows into and out of the kernels' blocks).
 
 The task kernels move each environment's state between its row of the state array (one row per
 environment, columns side by side) and the block's structure of arrays (one row of lanes per
@@ -34,10 +33,9 @@ from typing import Any
 
 from llvmlite import ir
 from numba import types
-from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["prefetch", "transpose8"]
+__all__ = ["transpose8"]
 
 _LANES = 8
 # the three stages of the transpose: pairs of rows, then of pairs, then of quadruples
@@ -121,33 +119,3 @@ def transpose8(rows: int = 0xFF, keep: int = 0xFF, float32: bool = False) -> Cal
 
     typing.__name__ = f"transpose8_{rows:02x}_{keep:02x}_{'f32' if float32 else 'f64'}"
     return intrinsic(typing)
-
-
-def _prefetch_typing(typingctx: Any, array: Any, offset: Any, write: Any) -> Any:
-    if not (
-        isinstance(array, types.Array) and array.layout == "C"
-        and isinstance(offset, types.Integer) and isinstance(write, types.BooleanLiteral)
-    ):  # fmt: skip
-        return None
-    sig = types.void(array, types.intp, write)
-    rw = 1 if write.literal_value else 0
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        offset = context.cast(builder, args[1], signature.args[1], types.intp)
-        data = context.make_array(signature.args[0])(context, builder, args[0]).data
-        pointer = builder.bitcast(builder.gep(data, [offset]), ir.IntType(8).as_pointer())
-        i32 = ir.IntType(32)
-        fnty = ir.FunctionType(ir.VoidType(), [pointer.type, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
-        # (address, read 0 / write 1, locality 3: keep in every cache level, data cache)
-        builder.call(fn, [pointer, ir.Constant(i32, rw), ir.Constant(i32, 3), ir.Constant(i32, 1)])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-#: ``prefetch(array, offset, write)``: ask the processor to bring the cache line holding element
-#: ``offset`` of the flat C-contiguous ``array`` into its caches (LLVM's ``llvm.prefetch``; ``write``
-#: a literal bool, for a line about to be written). A hint only: it changes no value and never
-#: faults, wherever it points.
-prefetch: Callable[..., None] = intrinsic(prefer_literal=True)(_prefetch_typing)

@@ -1,5 +1,5 @@
-"""``releq_gym._transpose``: the 8x8 transposes move every value unchanged to its place, touch
-nothing else, and ``prefetch`` changes nothing."""
+"""``releq_gym._transpose``: the 8x8 transposes move every value unchanged to its place and touch
+nothing else."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from releq_gym._numba import nb
-from releq_gym._transpose import prefetch, transpose8
+from releq_gym._transpose import transpose8
 
 MASKS = [0xFF, 0x0F, 0x3F, 0xFC, 0x01, 0x80]
 KERNELS = {
@@ -74,19 +74,3 @@ def test_transpose8_rejects_bad_masks():
         transpose8(rows=0)
     with pytest.raises(ValueError, match="rows and keep"):
         transpose8(keep=0x100)
-
-
-def test_prefetch_changes_nothing_even_out_of_bounds():
-    @nb.njit
-    def read_with_prefetch(a):
-        total = 0.0
-        for i in range(a.shape[0]):
-            prefetch(a, i + 1000, False)
-            prefetch(a, i - 1000, True)
-            total += a[i]
-        return total
-
-    a = np.arange(100, dtype=float)
-    before = a.copy()
-    assert read_with_prefetch(a) == before.sum()
-    np.testing.assert_array_equal(a, before)

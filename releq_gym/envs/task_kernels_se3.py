@@ -8,7 +8,7 @@ evaluation vectorized across its lanes (the rotation's logarithm as straight-lin
 part where the angle is at most pi/2, its symmetric part beyond, selected per lane). The rows move
 between the state array and the block in groups of 8 lanes as 8x8 transposes
 (:func:`releq_gym._transpose.transpose8`), element by element in a partial group and where a row
-is due for an autoreset; the next block's rows are prefetched while a block computes. The single
+is due for an autoreset. The single
 and the vector environment call the same kernel, so they agree bit for bit.
 
 Pose error (``xi_re`` along ``e4``, a steady translation along the first body axis; a general
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .._numba import nb
-from .._transpose import prefetch, transpose8
+from .._transpose import transpose8
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
 from .layout import task_layout
 from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows
@@ -220,31 +220,7 @@ def _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs
     """Blocks ``b0 .. b1 - 1`` (see ``task_kernels._step_blocks``)."""
     W = np.empty(_WIDTH * _B)
     for b in range(b0, b1):
-        if b + 1 < b1:
-            _prefetch_block(state, action, obs, (b + 1) * _B, outputs)
         _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
-
-
-@nb.njit(**_JIT, inline="always")
-def _prefetch_block(state, action, obs, i0, outputs):
-    """Ask for the cache lines the step of block ``i0`` reads and writes, while the block before
-    it computes: each row's columns ``g .. target`` and ``f_ext`` (every column with
-    ``outputs``), its action and its observation."""
-    w, ow = state.shape[1], obs.shape[1]
-    for i in range(i0, min(i0 + _B, state.shape[0])):
-        s = i * w
-        if outputs:
-            for c in range(0, w, 8):
-                prefetch(state, s + c, True)
-        else:
-            for c in range(0, _TARGET, 8):
-                prefetch(state, s + c, True)
-            prefetch(state, s + _TARGET, True)
-            prefetch(state, s + _EXT, False)
-        prefetch(state, s + w - 1, False)
-        prefetch(action, i * 5, False)
-        prefetch(obs, i * ow, True)
-        prefetch(obs, i * ow + ow - 1, True)
 
 
 @nb.njit(**_FAST_JIT, parallel=True)

@@ -161,6 +161,26 @@ def test_every_lane_of_a_block_equals_the_single_environment(env_id, perturbatio
     assert ends > BLOCK  # autoresets of rows in several blocks at once
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_lane_of_the_full_info_equals_the_single_environment(env_id):
+    """``info="full"``: the step stores the output columns too (on SE(3) as transposes of 8
+    lanes, element by element in a partial group or beside a row due for an autoreset): every
+    ``info`` entry of every lane equals the single environment's."""
+    n = 2 * BLOCK + 3
+    lanes = [0, 7, 8, BLOCK - 1, BLOCK, 2 * BLOCK + 1, n - 1]
+    actions = _actions(env_id, n)
+    vec = _vec(env_id, num_envs=n, num_threads=1, info="full")
+    vec.reset(seed=50)
+    _, records = next_step_records({i: gym.make(env_id, **KW) for i in lanes}, 50, actions)
+    for a, step in zip(actions, records, strict=True):
+        _, _, _, _, vinfo = vec.step(a)
+        for i in lanes:
+            info = step[i][4]
+            assert set(info) <= set(vinfo)
+            for key, value in info.items():
+                np.testing.assert_array_equal(np.asarray(vinfo[key])[i], value, err_msg=key)
+
+
 def test_serial_when_another_thread_is_inside_or_after_fork(monkeypatch):
     env_id = IDS[0]
     calls: list[int] = []

@@ -121,7 +121,7 @@ _B = BLOCK
 # The column groups and their masks follow from the layout, checked here once.
 if not (
     LAYOUT.col_g == 0 and _XI == 16 and _G_REF == 22 and _EXT + 6 == LAYOUT.state_width
-    and _EXT >= 2 and _OBS_DIM == 14 and _OUTPUTS == 23 and _EXT == _PN - _O + _STEP + 1
+    and _OBS_DIM == 14 and _OUTPUTS == 23 and _EXT == _PN - _O + _STEP + 1
     and _QT == _Q + 6 and _P == _Q + 9
 ):  # fmt: skip
     raise ImportError("task_kernels_se3: the SE(3) layout no longer matches its transposes")

@@ -55,9 +55,9 @@ from .system import MechanicalSystem
 SUPPORTED_GROUPS = {SO3.kernel_code: SO3, SE2.kernel_code: SE2, SE3.kernel_code: SE3}
 #: ``kernel_code`` of SE(3), whose block integrator is :func:`integrate_block_se3`.
 SE3_CODE = SE3.kernel_code
-#: Lanes per block: 32 float64 per row. A task step's block is 45 rows (11 KiB) for n = 3 and 69
-#: rows (17 KiB) for SE(3); with the block's 32 persistent state rows it reads (10 KiB and 17 KiB)
-#: that is inside a 48 KiB L1 data cache (at 64 lanes SE(3)'s would be 35 KiB + 34 KiB).
+#: Lanes per block: 32 float64 per row. A task step touches 45 rows of its block (11 KiB) for n = 3
+#: and 78 (20 KiB) for SE(3); with the block's 32 persistent state rows it reads (10 KiB and 17 KiB)
+#: that is inside a 48 KiB L1 data cache (at 64 lanes SE(3)'s would be 39 KiB + 34 KiB).
 BLOCK = 32
 _B = BLOCK
 # No fast-math licence: with any (even only contracting a multiply and an add into a fused

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -111,15 +112,18 @@ def test_quick_run_end_to_end(tmp_path):
         {(r["variant"], r["num_envs"]) for r in results["batched"] if r["env_id"] in ids}
     )
     assert se3 and others and len(relative) == len(se3) * len(others) * cases
-    for env_id in se3:  # each is the ratio of the two rates of its case
+    for env_id in se3:  # each is the median of the two ids' ratios within a round
         for other in others:
-            got = relative[f"(e) {env_id} single over {other}"]
-            expected = single[env_id]["steps_per_s"] / single[other]["steps_per_s"]
-            assert got["value"] == pytest.approx(expected) and got["target"] == 0.5
             n = sizes[-1]
-            got = relative[f"(e) {env_id} batched N={n} default over {other}"]
-            rates = batched[(env_id, n, "default")], batched[(other, n, "default")]
-            assert got["value"] == pytest.approx(rates[0]["steps_per_s"] / rates[1]["steps_per_s"])
+            for name, rows in (
+                ("single", (single[env_id], single[other])),
+                (f"batched N={n} default", (batched[(env_id, n, "default")],
+                                            batched[(other, n, "default")])),
+            ):  # fmt: skip
+                got = relative[f"(e) {env_id} {name} over {other}"]
+                ratios = [a / b for a, b in zip(rows[0]["samples"], rows[1]["samples"])]
+                assert got["value"] == pytest.approx(statistics.median(ratios))
+                assert got["target"] == 0.5
     assert all(isinstance(target["met"], bool) for target in results["targets"])
 
     markdown = markdown_path.read_text()

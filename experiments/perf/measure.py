@@ -149,7 +149,8 @@ def bench_batched(
     rows = []
     for num_envs in settings.batch_sizes:
         variants = list(BATCH_VARIANTS) if num_envs in settings.variant_sizes else ["default"]
-        names = [f"{env_id}|{variant}" for env_id in ids for variant in variants]
+        # the ids of a variant one after the other (section (e) pairs them within a round)
+        names = [f"{env_id}|{variant}" for variant in variants for env_id in ids]
         names.append(f"{BATCH_REFERENCE}|default")
         benches = {}
         for name in names:
@@ -164,7 +165,8 @@ def bench_batched(
 
         samples = _interleaved(names, settings.repeats, measure, ticked)
         reference = _median(samples[f"{BATCH_REFERENCE}|default"])
-        for name in names:
+        by_id = sorted(names, key=lambda name: names.index(name.split("|")[0] + "|default"))
+        for name in by_id:  # the table's order: each id's variants together
             env_id, variant = name.split("|")
             bench = benches[name]
             value = _median(samples[name])

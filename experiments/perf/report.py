@@ -4,6 +4,7 @@ and the machine the figures were measured on (from :func:`agents.provenance.envi
 from __future__ import annotations
 
 import os
+import statistics
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,30 +38,47 @@ def machine_info() -> dict[str, Any]:
     }
 
 
+def _paired(samples: Sequence[float], other: Sequence[float]) -> list[float]:
+    """The per-round ratios of two ids' samples (rounds measured one id after the other, so that
+    a change of the machine's speed between rounds cancels), or none when they do not pair."""
+    if not samples or len(samples) != len(other):
+        return []
+    return [a / b for a, b in zip(samples, other, strict=True)]
+
+
 def se3_relative(results: dict[str, Any]) -> list[dict[str, Any]]:
     """Each SE(3) id's env-steps/s over each SE(2) and SO(3) id's, in the same run and case: the
-    single environment (section (a)) and every batched cell (variant and N, section (b))."""
+    single environment (section (a)) and every batched cell (variant and N, section (b)).
+
+    ``ratio`` is the median over rounds of the ratio within each round (the ids of a case are
+    measured one after the other in every round); ``of_medians`` the ratio of the two medians;
+    ``low``/``high`` the least and greatest round's ratio."""
     groups = {r["env_id"]: r.get("group", "-") for r in results.get("batched", [])}
-    rates: dict[tuple[str, int], dict[str, float]] = {}
+    rates: dict[tuple[str, int], dict[str, tuple[float, list[float]]]] = {}
     for r in results.get("single", []):
-        rates.setdefault(("single", 1), {})[r["env_id"]] = r["steps_per_s"]
+        rates.setdefault(("single", 1), {})[r["env_id"]] = (r["steps_per_s"], r.get("samples", []))
     for r in results.get("batched", []):
         cell = (str(r.get("variant", "default")), int(r["num_envs"]))
-        rates.setdefault(cell, {})[r["env_id"]] = r["steps_per_s"]
+        rates.setdefault(cell, {})[r["env_id"]] = (r["steps_per_s"], r.get("samples", []))
     rows = []
     for (case, num_envs), by_id in rates.items():
-        for env_id, rate in by_id.items():
+        for env_id, (rate, samples) in by_id.items():
             if groups.get(env_id) != "SE(3)":
                 continue
-            for other, other_rate in by_id.items():
+            for other, (other_rate, other_samples) in by_id.items():
                 if groups.get(other) in ("SE(2)", "SO(3)"):
+                    paired = _paired(samples, other_samples)
+                    of_medians = rate / other_rate
                     rows.append(
                         {
                             "env_id": env_id,
                             "over": other,
                             "case": case,
                             "num_envs": num_envs,
-                            "ratio": rate / other_rate,
+                            "ratio": statistics.median(paired) if paired else of_medians,
+                            "of_medians": of_medians,
+                            "low": min(paired) if paired else None,
+                            "high": max(paired) if paired else None,
                         }
                     )
     return rows
@@ -221,10 +239,21 @@ def tables(results: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]
     out.append(
         (
             "(e) SE(3) against SE(2) and SO(3): an SE(3) id's env-steps/s over each other id's, "
-            "same run and case (single: section (a); batched: section (b))",
-            ["env", "over", "case", "N", "ratio"],
+            "same run and case (single: section (a); batched: section (b)); ratio: the median "
+            "over rounds of the ratio within a round (the ids measured one after the other), "
+            "with the least and greatest round's and the ratio of the medians",
+            ["env", "over", "case", "N", "ratio", "least", "greatest", "of medians"],
             [
-                [r["env_id"], r["over"], r["case"], str(r["num_envs"]), _fmt(r["ratio"])]
+                [
+                    r["env_id"],
+                    r["over"],
+                    r["case"],
+                    str(r["num_envs"]),
+                    _fmt(r["ratio"]),
+                    _fmt(r["low"]),
+                    _fmt(r["high"]),
+                    _fmt(r["of_medians"]),
+                ]  # fmt: skip
                 for r in se3_relative(results)
             ],
         )

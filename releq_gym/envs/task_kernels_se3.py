@@ -28,7 +28,7 @@ import numpy as np
 
 from .._numba import nb
 from .._transpose import transpose8
-from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, atan2, integrate_block_se3
+from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, integrate_block_se3
 from .layout import task_layout
 from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows
 from .threads import chunk_blocks, run_step
@@ -142,44 +142,102 @@ def _clip(x, limit):
     return limit if x != x else min(max(x, -limit), limit)
 
 
+# atan's rational approximation (Cephes, as releq_gym.mechanics.kernels.atan2): atan u = u + u z
+# p(z) / q(z), z = u^2, |u| <= tan(pi/8); p's coefficients p4 .. p0, q's (monic) q4 .. q0
+_AP = (
+    -8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+    -1.228866684490136173410e2, -6.485021904942025371773e1,
+)  # fmt: skip
+_AQ = (
+    2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+    4.853903996359136964868e2, 1.945506571482613964425e2,
+)  # fmt: skip
+_TAN_PI_8 = 0.41421356237309503
+_PI_4, _PI_4_LO = 0.7853981633974483, 3.061616997868383e-17  # pi/4 = _PI_4 + _PI_4_LO
+
+
+@nb.njit(**_JIT, inline="always")
+def _angle_ratio(s, c):
+    """``atan2(s, c)`` for ``s >= 0`` as a ratio ``T / D`` (``D > 0``), so that a caller dividing
+    the angle by something divides once.
+
+    As :func:`releq_gym.mechanics.kernels.atan2`: with ``n = min(s, |c|)``, ``d = max(s, |c|)``,
+    ``atan(n / d)`` is ``atan u`` with ``u = N / D`` (``N, D = n, d``, or ``n - d, n + d`` when
+    ``n > tan(pi/8) d``, and then ``pi/4`` added), and ``atan u = u + u z p(z) / q(z)`` (``z =
+    u^2``) is ``N (Q + x P) / (D Q)`` with ``x = N^2`` and ``P = w^4 p(x/w)``, ``Q = w^5 q(x/w)``
+    (``w = D^2``) the polynomials made homogeneous: the same approximation without the two
+    divisions by ``d`` and by ``q``. For a rotation's ``s = sin t``, ``c = cos t``, ``d >= 1/sqrt
+    2``, so no power overflows; ``s = c = 0`` gives ``0 / 1``."""
+    ac = abs(c)
+    swap = s > ac
+    n = ac if swap else s
+    d = s if swap else ac
+    reduce = n > _TAN_PI_8 * d
+    N = n - d if reduce else n
+    D = n + d if reduce else d
+    if D == 0.0:
+        N, D = 0.0, 1.0
+    x, w = N * N, D * D
+    w2 = w * w
+    w3, w4 = w2 * w, w2 * w2
+    w5 = w4 * w
+    P = _AP[0] * x + _AP[1] * w
+    P = P * x + _AP[2] * w2
+    P = P * x + _AP[3] * w3
+    P = P * x + _AP[4] * w4
+    Q = x + _AQ[0] * w
+    Q = Q * x + _AQ[1] * w2
+    Q = Q * x + _AQ[2] * w3
+    Q = Q * x + _AQ[3] * w4
+    Q = Q * x + _AQ[4] * w5
+    # atan(n / d) = base + r, r = N (Q + x P) / (D Q); the first quadrant's angle, then the second's
+    r_num, den = N * (Q + x * P), D * Q
+    base = _PI_4 + _PI_4_LO if reduce else 0.0
+    sign = 1.0
+    if swap:  # pi/2 - atan(n / d)
+        base, sign = 2.0 * (_PI_4 + _PI_4_LO) - base, -1.0
+    if c < 0.0:  # pi - the first quadrant's angle
+        base, sign = 4.0 * (_PI_4 + _PI_4_LO) - base, -sign
+    return base * den + sign * r_num, den
+
+
 @nb.njit(**_JIT, inline="always")
 def _so3_log(R00, R01, R02, R10, R11, R12, R20, R21, R22):
     """Rotation vector of ``R`` (norm in ``[0, pi]``): from the skew part where the angle is at
     most pi/2 (``c = cos t >= 0``), from the symmetric part beyond (accurate near pi).
 
-    The symmetric part: ``(R + R^T)/2 - c I = (1 - c) a a^T``, so with ``p`` the largest diagonal
-    entry (``R_pp - c >= (1 - c)/3 > 0``) and ``m = 1/sqrt((R_pp - c)(1 - c))`` the unit axis is
-    ``a_p = (R_pp - c) m``, ``a_k = (R_pk + R_kp)/2 m``: one square root and one division (a
-    vector division costs as much as a dozen multiplications).
+    The skew part ``v = sin(t) a`` gives ``t v / |v|``. The symmetric part: ``(R + R^T)/2 - c I
+    = (1 - c) a a^T``, so with ``p`` the largest diagonal entry (``R_pp - c >= (1 - c)/3 > 0``)
+    and ``m = 1/sqrt((R_pp - c)(1 - c))`` the unit axis is ``a_p = (R_pp - c) m``, ``a_k = (R_pk +
+    R_kp)/2 m``, the sign that of ``v``. The angle ``t = atan2(|v|, c)`` comes as a ratio
+    (:func:`_angle_ratio`), so that ``t / |v|`` or ``t m`` takes one division: with two square
+    roots, all the log divides (a vector division costs as much as a dozen multiplications).
 
     Straight-line code: both parts are computed in every lane and the result selected (the
     symmetric part's pivot too), so that the evaluation's loop stays vectorized when the lanes
-    differ (random actions turn many vehicles past pi/2). Each lane's value is that of
-    the part its case selects, the same operations in the same order as a branch would do.
-    """
+    differ (random actions turn many vehicles past pi/2)."""
     v0, v1, v2 = 0.5 * (R21 - R12), 0.5 * (R02 - R20), 0.5 * (R10 - R01)  # sin(t) a
     s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     c = 0.5 * (R00 + R11 + R22 - 1.0)
-    theta = atan2(s, c)
+    T, D = _angle_ratio(s, c)
     skew = c >= 0.0
     p0 = (R00 >= R11) & (R00 >= R22)
     p1 = (not p0) & (R11 >= R22)
     p2 = (not p0) & (not p1)
     k = (R00 if p0 else (R11 if p1 else R22)) - c
-    # skew: f = theta / s (1 at s = 0); symmetric: m (one division in either case)
-    num = theta if skew else 1.0
-    den = s if skew else math.sqrt(max(k * (1.0 - c), 0.0))
-    f = num / den if den > 0.0 else 1.0
+    # skew: f = t / s (1 at s = 0); symmetric: f = t m
+    den = D * (s if skew else math.sqrt(max(k * (1.0 - c), 0.0)))
+    f = T / den if den > 0.0 else 1.0
     s01, s02, s12 = 0.5 * (R01 + R10), 0.5 * (R02 + R20), 0.5 * (R12 + R21)
-    a0 = k * f if p0 else (s01 if p1 else s02) * f
-    a1 = k * f if p1 else (s01 if p0 else s12) * f
-    a2 = k * f if p2 else (s02 if p0 else s12) * f
+    a0 = k if p0 else (s01 if p1 else s02)
+    a1 = k if p1 else (s01 if p0 else s12)
+    a2 = k if p2 else (s02 if p0 else s12)
     if a0 * v0 + a1 * v1 + a2 * v2 < 0.0:
         a0, a1, a2 = -a0, -a1, -a2
     return (
-        f * v0 if skew else theta * a0,
-        f * v1 if skew else theta * a1,
-        f * v2 if skew else theta * a2,
+        f * v0 if skew else f * a0,
+        f * v1 if skew else f * a1,
+        f * v2 if skew else f * a2,
     )
 
 
@@ -356,7 +414,7 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
     for j in range(nb_ & ~7, nb_):
         i = i0 + j
         _load_task(state, i, W, j, state[i, _STEP] + 1.0)
-    _evaluate_lanes(P, W, nb_, lanes)
+    _evaluate_lanes(P, W, nb_, lanes, outputs)
     _store(P, state, obs, active, i0, nb_, W, True, out, outputs)
 
 
@@ -464,9 +522,10 @@ def _relative_rotation(W, j):
 
 
 @nb.njit(**_FAST_JIT)
-def _evaluate_lanes(P, W, nb_, lanes):
+def _evaluate_lanes(P, W, nb_, lanes, outputs=True):
     """Observation, cost terms and flags of every lane (the pose error's rotation vector by
-    :func:`_so3_log`), vectorized across the lanes."""
+    :func:`_so3_log`), vectorized across the lanes; without ``outputs`` only the rows the step
+    stores then (reward, flags, step, observation: see :func:`_costs_body`)."""
     for j in range(nb_):
         h = _relative_rotation(W, j)
         e0, e1, e2 = _so3_log(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8])
@@ -481,9 +540,14 @@ def _evaluate_lanes(P, W, nb_, lanes):
             W[(_GR + 2) * _B + j] * dx + W[(_GR + 6) * _B + j] * dy + W[(_GR + 10) * _B + j] * dz
         )
     if lanes:
-        _costs_lanes(P, W, nb_)
-    else:
+        if outputs:
+            _costs_lanes(P, W, nb_)
+        else:
+            _costs_lanes_lazy(P, W, nb_)
+    elif outputs:
         _costs(P, W, nb_)
+    else:
+        _costs_lazy(P, W, nb_)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -502,17 +566,33 @@ def _row5(W, row, j):
 def _costs(P, W, nb_):
     """The rest of the evaluation, from the pose error rows (vectorized across the lanes; the
     parameters are read once, before the loop, so that the loop touches ``W`` alone)."""
-    _costs_body(False, P, W, nb_)
+    _costs_body(False, True, P, W, nb_)
 
 
 @nb.njit(**_FAST_JIT)
 def _costs_lanes(P, W, nb_):
     """:func:`_costs` with each lane's speed row from its rows."""
-    _costs_body(True, P, W, nb_)
+    _costs_body(True, True, P, W, nb_)
+
+
+@nb.njit(**_FAST_JIT)
+def _costs_lazy(P, W, nb_):
+    """:func:`_costs` without the output rows."""
+    _costs_body(False, False, P, W, nb_)
+
+
+@nb.njit(**_FAST_JIT)
+def _costs_lanes_lazy(P, W, nb_):
+    """:func:`_costs_lanes` without the output rows."""
+    _costs_body(True, False, P, W, nb_)
 
 
 @nb.njit(**_JIT, inline="always")
-def _costs_body(lanes, P, W, nb_):
+def _costs_body(lanes, outputs, P, W, nb_):
+    """The cost terms, reward, flags and observation rows of every lane; with ``outputs`` (a
+    literal) also the rows only the output columns take (the unclipped speed, the transverse
+    velocity, the four costs, the force, ``terminated``, the charge): a step without them
+    stores none (``info`` computes them on its first read, :func:`task_outputs_se3`)."""
     L = P[_P_XI_LIMIT]
     dt, max_steps = P[_P_DT], P[_P_MAX_STEPS]
     w0, w1, w2, w3 = P[_P_WEIGHTS], P[_P_WEIGHTS + 1], P[_P_WEIGHTS + 2], P[_P_WEIGHTS + 3]
@@ -529,10 +609,6 @@ def _costs_body(lanes, P, W, nb_):
             q0, q1, q2, q3, q4, q5 = _row6(W, _LS, j)
         else:
             q0, q1, q2, q3, q4, q5 = s0, s1, s2, s3, s4, s5
-        speed = q0 * x0 + q1 * x1 + q2 * x2 + q3 * x3 + q4 * x4 + q5 * x5
-        d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
-        d3, d4, d5 = x3 - speed * z3, x4 - speed * z4, x5 - speed * z5
-        transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
         y0, y1, y2 = _clip(x0, L), _clip(x1, L), _clip(x2, L)
         y3, y4, y5 = _clip(x3, L), _clip(x4, L), _clip(x5, L)
         speed_c = q0 * y0 + q1 * y1 + q2 * y2 + q3 * y3 + q4 * y4 + q5 * y5
@@ -563,20 +639,26 @@ def _costs_body(lanes, P, W, nb_):
         W[(_Y + 3) * _B + j], W[(_Y + 4) * _B + j], W[(_Y + 5) * _B + j] = y3, y4, y5
         W[_P * _B + j], W[(_P + 1) * _B + j], W[(_P + 2) * _B + j] = p0, p1, p2
         W[(_P + 3) * _B + j], W[(_P + 4) * _B + j] = p3, p4
-        W[_SP * _B + j] = speed
-        W[_TR * _B + j] = math.sqrt(transverse)
         W[_RW * _B + j] = -dt * rate - penalty
-        W[_C * _B + j] = cost_speed
-        W[(_C + 1) * _B + j] = cost_transverse
-        W[(_C + 2) * _B + j] = cost_pose
-        W[(_C + 3) * _B + j] = cost_force
         W[_DV * _B + j] = 1.0 if diverged else 0.0
-        W[_TM * _B + j] = 1.0 if diverged else 0.0
         W[_TC * _B + j] = 1.0 if step >= max_steps else 0.0
-        W[_PN * _B + j] = penalty
         W[_QT * _B + j] = target
-        W[_FO * _B + j], W[(_FO + 1) * _B + j], W[(_FO + 2) * _B + j] = mf * a0, mf * a1, mf * a2
-        W[(_FO + 3) * _B + j], W[(_FO + 4) * _B + j] = mf * a3, mf * a4
+        if outputs:
+            speed = q0 * x0 + q1 * x1 + q2 * x2 + q3 * x3 + q4 * x4 + q5 * x5
+            d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
+            d3, d4, d5 = x3 - speed * z3, x4 - speed * z4, x5 - speed * z5
+            transverse = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4 + d5 * d5
+            W[_SP * _B + j] = speed
+            W[_TR * _B + j] = math.sqrt(transverse)
+            W[_C * _B + j] = cost_speed
+            W[(_C + 1) * _B + j] = cost_transverse
+            W[(_C + 2) * _B + j] = cost_pose
+            W[(_C + 3) * _B + j] = cost_force
+            W[_TM * _B + j] = 1.0 if diverged else 0.0
+            W[_PN * _B + j] = penalty
+            W[_FO * _B + j], W[(_FO + 1) * _B + j] = mf * a0, mf * a1
+            W[(_FO + 2) * _B + j], W[(_FO + 3) * _B + j] = mf * a2, mf * a3
+            W[(_FO + 4) * _B + j] = mf * a4
 
 
 @nb.njit(**_FAST_JIT)

@@ -102,10 +102,9 @@ _R6_I, _R6_IINV = ROWS_SE3["I"], ROWS_SE3["IINV"]
 
 # ---------------------------------------------------------------------------- shared pieces
 @nb.njit(**_JIT, inline="always")
-def _series(t2):
-    """``(sin t / t, (1 - cos t) / t^2, (t - sin t) / t^3)`` as polynomials in ``t2 = t^2``
-    (Horner, ``sum_k (-t2)^k / (2k+1)!``, ``/(2k+2)!``, ``/(2k+3)!``, k = 0..9: the first term left
-    out is below 3e-20 relative for ``t2 < 1``)."""
+def _series_a(t2):
+    """``sin t / t = sum_k (-t2)^k / (2k+1)!``, k = 0..9 (Horner in ``t2 = t^2``; the first term
+    left out is below 3e-20 relative for ``t2 < 1``)."""
     a = -1.0 / 121645100408832000.0
     a = fma(a, t2, 1.0 / 355687428096000.0)
     a = fma(a, t2, -1.0 / 1307674368000.0)
@@ -115,7 +114,12 @@ def _series(t2):
     a = fma(a, t2, -1.0 / 5040.0)
     a = fma(a, t2, 1.0 / 120.0)
     a = fma(a, t2, -1.0 / 6.0)
-    a = fma(a, t2, 1.0 / 1.0)
+    return fma(a, t2, 1.0 / 1.0)
+
+
+@nb.njit(**_JIT, inline="always")
+def _series_b(t2):
+    """``(1 - cos t) / t^2 = sum_k (-t2)^k / (2k+2)!``, k = 0..9 (as :func:`_series_a`)."""
     b = -1.0 / 2432902008176640000.0
     b = fma(b, t2, 1.0 / 6402373705728000.0)
     b = fma(b, t2, -1.0 / 20922789888000.0)
@@ -125,7 +129,12 @@ def _series(t2):
     b = fma(b, t2, -1.0 / 40320.0)
     b = fma(b, t2, 1.0 / 720.0)
     b = fma(b, t2, -1.0 / 24.0)
-    b = fma(b, t2, 1.0 / 2.0)
+    return fma(b, t2, 1.0 / 2.0)
+
+
+@nb.njit(**_JIT, inline="always")
+def _series_c(t2):
+    """``(t - sin t) / t^3 = sum_k (-t2)^k / (2k+3)!``, k = 0..9 (as :func:`_series_a`)."""
     c = -1.0 / 51090942171709440000.0
     c = fma(c, t2, 1.0 / 121645100408832000.0)
     c = fma(c, t2, -1.0 / 355687428096000.0)
@@ -135,8 +144,23 @@ def _series(t2):
     c = fma(c, t2, -1.0 / 362880.0)
     c = fma(c, t2, 1.0 / 5040.0)
     c = fma(c, t2, -1.0 / 120.0)
-    c = fma(c, t2, 1.0 / 6.0)
-    return a, b, c
+    return fma(c, t2, 1.0 / 6.0)
+
+
+@nb.njit(**_JIT, inline="always")
+def _series(t2):
+    """``(sin t / t, (1 - cos t) / t^2)`` for ``t2 = t^2 < 1`` (SO(3), SE(2))."""
+    return _series_a(t2), _series_b(t2)
+
+
+@nb.njit(**_JIT, inline="always")
+def _series_se3(t2):
+    """``(sin t / t, (1 - cos t) / t^2, (t - sin t) / t^3)`` for ``t2 = t^2 < 1`` (SE(3)), the
+    first as ``1 - t2 c`` from the third (the identity ``sin t / t = 1 - t^2 (t - sin t) / t^3``:
+    one fused multiply-add where its own series takes ten; ``t2 c <= 1/6``, so ``c``'s rounding
+    enters at a sixth of its size)."""
+    b, c = _series_b(t2), _series_c(t2)
+    return fma(-t2, c, 1.0), b, c
 
 
 @nb.njit(**_JIT, inline="always")
@@ -152,19 +176,21 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @nb.njit(**_JIT, inline="always")
-def _rotation(W, e, a, b, w0, w1, w2):
-    """Rodrigues ``R = I + a [w] + b [w]^2`` into rows ``e .. e + 8`` (row-major) at index ``e``."""
-    s00, s11, s22 = w0 * w0, w1 * w1, w2 * w2
-    b01, b02, b12 = b * w0 * w1, b * w0 * w2, b * w1 * w2
-    W[e] = fma(-b, s11 + s22, 1.0)
+def _rotation(W, e, a, b, t2, w0, w1, w2):
+    """Rodrigues ``R = I + a [w] + b [w]^2`` into rows ``e .. e + 8`` (row-major) at index ``e``,
+    with ``[w]^2 = w w^T - t2 I`` (``t2 = |w|^2``): the diagonal ``(1 - b t2) + b w_i^2``."""
+    bw0, bw1, bw2 = b * w0, b * w1, b * w2
+    co = fma(-b, t2, 1.0)  # cos t
+    b01, b02, b12 = bw0 * w1, bw0 * w2, bw1 * w2
+    W[e] = fma(bw0, w0, co)
     W[e + _B] = fma(-a, w2, b01)
     W[e + 2 * _B] = fma(a, w1, b02)
     W[e + 3 * _B] = fma(a, w2, b01)
-    W[e + 4 * _B] = fma(-b, s00 + s22, 1.0)
+    W[e + 4 * _B] = fma(bw1, w1, co)
     W[e + 5 * _B] = fma(-a, w0, b12)
     W[e + 6 * _B] = fma(-a, w1, b02)
     W[e + 7 * _B] = fma(a, w0, b12)
-    W[e + 8 * _B] = fma(-b, s00 + s11, 1.0)
+    W[e + 8 * _B] = fma(bw2, w2, co)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -214,12 +240,12 @@ def atan2(y, x):
 
 # ---------------------------------------------------------------------------- SO(3), SE(2)
 @nb.njit(**_JIT, inline="always")
-def _exp3(code, W, j, a, b, w0, w1, w2):
+def _exp3(code, W, j, a, b, t2, w0, w1, w2):
     """exp of ``(w0, w1, w2)`` into the ``E`` rows of lane ``j`` from the coefficients ``a = sin t
     / t``, ``b = (1 - cos t) / t^2`` (SO(3): Rodrigues; SE(2): as ``SE2.exp``, ``t = w0``)."""
     e = _R3_E * _B + j
     if code == 0:
-        _rotation(W, e, a, b, w0, w1, w2)
+        _rotation(W, e, a, b, t2, w0, w1, w2)
     else:
         c = w0 * b
         ct, st = fma(-c, w0, 1.0), w0 * a
@@ -240,8 +266,8 @@ def _exp3_series(code, W, j):
     w0, w1, w2 = W[_R3_TH * _B + j], W[(_R3_TH + 1) * _B + j], W[(_R3_TH + 2) * _B + j]
     t2 = fma(w2, w2, fma(w1, w1, w0 * w0)) if code == 0 else w0 * w0
     W[_R3_T2 * _B + j] = t2
-    a, b, _ = _series(t2)
-    _exp3(code, W, j, a, b, w0, w1, w2)
+    a, b = _series(t2)
+    _exp3(code, W, j, a, b, t2, w0, w1, w2)
 
 
 @nb.njit(**_JIT, inline="always")
@@ -269,7 +295,7 @@ def _exp3_fix(code, W, nb_):
             w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
             if code == 0:
                 t = math.sqrt(t2)
-                _exp3(code, W, j, math.sin(t) / t, (1.0 - math.cos(t)) / t2, w0, w1, w2)
+                _exp3(code, W, j, math.sin(t) / t, (1.0 - math.cos(t)) / t2, t2, w0, w1, w2)
             else:
                 s, c = math.sin(w0), math.cos(w0)
                 e = _R3_E * _B + j
@@ -490,14 +516,14 @@ def integrate_block(code, I, Iinv, W, nb_, h, substeps, lanes=False):
 
 # ---------------------------------------------------------------------------- SE(3), code 2
 @nb.njit(**_JIT, inline="always")
-def _exp_se3(W, j, a, b, c):
+def _exp_se3(W, j, a, b, c, t2):
     """exp of lane ``j``'s ``TH = (omega, v)`` into ``E``: ``R`` (Rodrigues) and ``V(omega) v =
-    v + b (omega x v) + c omega x (omega x v)``, from ``a, b, c`` of :func:`_series`."""
+    v + b (omega x v) + c omega x (omega x v)``, from ``a, b, c`` of :func:`_series_se3`."""
     th = _R6_TH * _B + j
     w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
     v0, v1, v2 = W[th + 3 * _B], W[th + 4 * _B], W[th + 5 * _B]
     e = _R6_E * _B + j
-    _rotation(W, e, a, b, w0, w1, w2)
+    _rotation(W, e, a, b, t2, w0, w1, w2)
     c0, c1, c2 = _cross(w0, w1, w2, v0, v1, v2)  # w x v
     d0, d1, d2 = _cross(w0, w1, w2, c0, c1, c2)  # w x (w x v)
     W[e + 9 * _B] = fma(c, d0, fma(b, c0, v0))
@@ -511,8 +537,8 @@ def _exp_se3_series(W, j):
     w0, w1, w2 = W[th], W[th + _B], W[th + 2 * _B]
     t2 = fma(w2, w2, fma(w1, w1, w0 * w0))
     W[_R6_T2 * _B + j] = t2
-    a, b, c = _series(t2)
-    _exp_se3(W, j, a, b, c)
+    a, b, c = _series_se3(t2)
+    _exp_se3(W, j, a, b, c, t2)
 
 
 @nb.njit(**_JIT)
@@ -525,7 +551,7 @@ def _exp_se3_fix(W, nb_):
         if not t2 < _SERIES_T2:
             t = math.sqrt(t2)
             a = math.sin(t) / t
-            _exp_se3(W, j, a, (1.0 - math.cos(t)) / t2, (1.0 - a) / t2)
+            _exp_se3(W, j, a, (1.0 - math.cos(t)) / t2, (1.0 - a) / t2, t2)
 
 
 @nb.njit(**_JIT, inline="always")

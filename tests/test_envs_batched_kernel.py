@@ -181,6 +181,59 @@ def test_every_lane_of_the_full_info_equals_the_single_environment(env_id):
                 np.testing.assert_array_equal(np.asarray(vinfo[key])[i], value, err_msg=key)
 
 
+@pytest.mark.parametrize("outputs", [False, True])
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_step_leaves_inactive_rows_as_they_were(env_id, outputs):
+    """The compiled step writes the active rows only, wherever the inactive ones fall (on SE(3) a
+    group of 8 with inactive rows is stored as transposes and those rows put back), and each
+    active row gets the numbers of a step with every row active."""
+    n = 3 * BLOCK + 5
+    vec = _vec(env_id, num_envs=n, num_threads=1)
+    vec.reset(seed=3)
+    for a in _actions(env_id, n)[:5]:
+        vec.step(a)  # away from the reset
+    native = vec.unwrapped
+    config = native._config
+    rng = np.random.default_rng(0)
+    action = rng.uniform(-1.3, 1.3, size=native._next_actions.shape)
+    some = rng.random(n) > 0.25
+    some[:8], some[8:16], some[16:24] = True, False, True  # full, empty and mixed groups
+    some[19] = some[n - 2] = False
+    results = {}
+    for name, active in (("some", some), ("all", np.ones(n, dtype=np.bool_))):
+        state, obs = native._state.copy(), native._obs.copy()
+        out = np.full((3, n), 7.0)
+        args = config.step_args(state, action, obs, active, native._model, out, outputs)
+        assert config.task_step_serial(*args) == -1
+        results[name] = state, obs, out
+    (state, obs, out), (state_all, obs_all, out_all) = results["some"], results["all"]
+    assert (~some).sum() >= 10 and some.sum() >= 60
+    np.testing.assert_array_equal(state[~some], native._state[~some])
+    np.testing.assert_array_equal(obs[~some], native._obs[~some])
+    np.testing.assert_array_equal(out[:, ~some], 7.0)
+    np.testing.assert_array_equal(state[some], state_all[some])
+    np.testing.assert_array_equal(obs[some], obs_all[some])
+    np.testing.assert_array_equal(out[:, some], out_all[:, some])
+    assert not np.array_equal(state_all[~some], native._state[~some])  # the step moves them
+
+
+def test_first_bad_action_is_the_first_active_row_with_a_non_finite_entry():
+    from releq_gym.envs.task_kernels import first_bad_action
+
+    rng = np.random.default_rng(1)
+    for m in (2, 5):
+        for _ in range(50):
+            action = rng.uniform(-1, 1, size=(int(rng.integers(1, 70)), m))
+            active = rng.random(action.shape[0]) > 0.3
+            for _ in range(int(rng.integers(0, 4))):
+                r, c = rng.integers(action.shape[0]), rng.integers(m)
+                action[r, c] = rng.choice([np.nan, np.inf, -np.inf])
+            bad = ~np.isfinite(action).all(axis=1) & active
+            expected = int(np.flatnonzero(bad)[0]) if bad.any() else -1
+            assert first_bad_action(action, active) == expected
+            assert first_bad_action(np.asfortranarray(action), active) == expected
+
+
 def test_serial_when_another_thread_is_inside_or_after_fork(monkeypatch):
     env_id = IDS[0]
     calls: list[int] = []

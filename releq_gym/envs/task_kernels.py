@@ -136,18 +136,27 @@ def task_step(
 
 
 @nb.njit(**_JIT)
-def _first_bad_action(action, active):
+def first_bad_action(action, active):
+    """The first active row of ``action`` with a non-finite entry, or -1: a branch-free pass over
+    every entry first (a vectorized loop), the rows scanned only when it finds one."""
+    flat = action.ravel()
+    finite = True
+    for k in range(flat.size):
+        finite = finite & math.isfinite(flat[k])
+    if finite:
+        return -1
     for i in range(action.shape[0]):
         if active[i]:
-            if not (math.isfinite(action[i, 0]) and math.isfinite(action[i, 1])):
-                return i
+            for j in range(action.shape[1]):
+                if not math.isfinite(action[i, j]):
+                    return i
     return -1
 
 
 @nb.njit(**_FAST_JIT)
 def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs):
     """:func:`task_step` on the calling thread."""
-    bad = _first_bad_action(action, active)
+    bad = first_bad_action(action, active)
     if bad >= 0:
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
@@ -169,7 +178,7 @@ def _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, o
 def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads):
     """:func:`task_step` with the blocks split into ``threads`` contiguous chunks, one per thread
     (numba's ``prange``)."""
-    bad = _first_bad_action(action, active)
+    bad = first_bad_action(action, active)
     if bad >= 0:
         return bad
     blocks = (state.shape[0] + _B - 1) // _B

@@ -30,7 +30,7 @@ from .._numba import nb
 from .._transpose import transpose8
 from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, integrate_block_se3
 from .layout import task_layout
-from .task_kernels import gather_reset_rows, phase_clock, scatter_reset_rows
+from .task_kernels import first_bad_action, gather_reset_rows, phase_clock, scatter_reset_rows
 from .threads import chunk_blocks, run_step
 
 __all__ = [
@@ -116,6 +116,11 @@ _LI, _LV, _LS = ROWS_SE3["I"], ROWS_SE3["IINV"], ROWS_SE3["LANES_WIDTH"]
 _A = _LS + 6
 _WIDTH = max(_A + 5, _Q + _OBS_DIM)
 _B = BLOCK
+# past the block's rows, the scratch where a group's inactive rows wait (state, observation and
+# the three outputs of each of 8 rows)
+_STATE_WIDTH = LAYOUT.state_width
+_SAVE, _SAVE_ROW = _WIDTH * _B, _STATE_WIDTH + _OBS_DIM + 3
+_W_SIZE = _SAVE + 8 * _SAVE_ROW
 # Groups of 8 lanes move between the state rows and the block's rows as 8x8 transposes
 # (releq_gym._transpose; the element-wise loops below do the partial groups and inactive lanes).
 # The column groups and their masks follow from the layout, checked here once.
@@ -252,20 +257,10 @@ def task_step_se3(
     return run_step(task_step_se3_serial, task_step_se3_parallel, args, state.shape[0], threads)
 
 
-@nb.njit(**_JIT)
-def _first_bad_action(action, active):
-    for i in range(action.shape[0]):
-        if active[i]:
-            for j in range(5):
-                if not math.isfinite(action[i, j]):
-                    return i
-    return -1
-
-
 @nb.njit(**_FAST_JIT)
 def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs):
     """:func:`task_step_se3` on the calling thread."""
-    bad = _first_bad_action(action, active)
+    bad = first_bad_action(action, active)
     if bad >= 0:
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
@@ -276,7 +271,7 @@ def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out, o
 @nb.njit(**_FAST_JIT)
 def _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
     """Blocks ``b0 .. b1 - 1`` (see ``task_kernels._step_blocks``)."""
-    W = np.empty(_WIDTH * _B)
+    W = np.empty(_W_SIZE)
     for b in range(b0, b1):
         _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
 
@@ -284,7 +279,7 @@ def _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs
 @nb.njit(**_FAST_JIT, parallel=True)
 def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads):
     """:func:`task_step_se3` over ``threads`` threads (contiguous chunks of blocks)."""
-    bad = _first_bad_action(action, active)
+    bad = first_bad_action(action, active)
     if bad >= 0:
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
@@ -419,14 +414,6 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
 
 
 @nb.njit(**_JIT, inline="always")
-def _all_active(active, i):
-    return (
-        active[i] & active[i + 1] & active[i + 2] & active[i + 3]
-        & active[i + 4] & active[i + 5] & active[i + 6] & active[i + 7]
-    )  # fmt: skip
-
-
-@nb.njit(**_JIT, inline="always")
 def _store(P, state, obs, active, i0, nb_, W, stepped, out, outputs):
     """Write lanes back into the active rows (see ``task_kernels._store``); after a step, groups
     of 8 active lanes as transposes."""
@@ -443,28 +430,82 @@ def _store(P, state, obs, active, i0, nb_, W, stepped, out, outputs):
     j = 0
     while j < nb_:
         i = i0 + j
-        if stepped and j + 8 <= nb_ and _all_active(active, i):
-            s = i * w
-            _T8(W, _WG * _B + j, _B, state, s, w)
-            _T8_KEEP4(W, (_WG + 8) * _B + j, _B, state, s + 8, w)
-            _T8_KEEP6(W, _WX * _B + j, _B, state, s + _XI, w)
-            if outputs:
-                _T8(W, _O * _B + j, _B, state, s + _STEP, w)
-                _T8(W, (_O + 8) * _B + j, _B, state, s + _STEP + 8, w)
-                _T8_KEEP7(W, (_O + 16) * _B + j, _B, state, s + _STEP + 16, w)
-            _T8_OBS(W, _Q * _B + j, _B, obs, i * ow, ow)
-            _T8_OBS(W, (_Q + 6) * _B + j, _B, obs, i * ow + 6, ow)
-            for k in range(8):
-                if not outputs:
-                    state[i + k, _STEP] = W[_ST * _B + j + k]
-                out[0, i + k] = W[_RW * _B + j + k]
-                out[1, i + k] = W[_DV * _B + j + k]
-                out[2, i + k] = W[_TC * _B + j + k]
+        if stepped and j + 8 <= nb_:
+            # a group of 8 as transposes, the rows of its inactive lanes (due for an autoreset: a
+            # few) saved before and written back after, so that they stay as they were
+            mask = _active_mask(active, i)
+            if mask != 0:
+                if mask != 0xFF:
+                    _save_rows(state, obs, out, i, mask, W)
+                _store_group(state, obs, out, i, j, W, outputs, w, ow)
+                if mask != 0xFF:
+                    _restore_rows(state, obs, out, i, mask, W)
             j += 8
             continue
         if active[i]:
             _store_lane(P, state, obs, i, W, j, stepped, out, outputs)
         j += 1
+
+
+@nb.njit(**_JIT, inline="always")
+def _active_mask(active, i):
+    """Bit ``k`` set when row ``i + k`` is active (k = 0..7)."""
+    mask = 0
+    for k in range(8):
+        mask |= (1 << k) if active[i + k] else 0
+    return mask
+
+
+@nb.njit(**_JIT, inline="always")
+def _store_group(state, obs, out, i, j, W, outputs, w, ow):
+    """Lanes ``j .. j + 7`` into rows ``i .. i + 7`` as transposes."""
+    s = i * w
+    _T8(W, _WG * _B + j, _B, state, s, w)
+    _T8_KEEP4(W, (_WG + 8) * _B + j, _B, state, s + 8, w)
+    _T8_KEEP6(W, _WX * _B + j, _B, state, s + _XI, w)
+    if outputs:
+        _T8(W, _O * _B + j, _B, state, s + _STEP, w)
+        _T8(W, (_O + 8) * _B + j, _B, state, s + _STEP + 8, w)
+        _T8_KEEP7(W, (_O + 16) * _B + j, _B, state, s + _STEP + 16, w)
+    _T8_OBS(W, _Q * _B + j, _B, obs, i * ow, ow)
+    _T8_OBS(W, (_Q + 6) * _B + j, _B, obs, i * ow + 6, ow)
+    for k in range(8):
+        if not outputs:
+            state[i + k, _STEP] = W[_ST * _B + j + k]
+        out[0, i + k] = W[_RW * _B + j + k]
+        out[1, i + k] = W[_DV * _B + j + k]
+        out[2, i + k] = W[_TC * _B + j + k]
+
+
+@nb.njit(**_JIT, inline="always")
+def _save_rows(state, obs, out, i, mask, W):
+    """The state, observation and output rows of the inactive lanes of the group at row ``i``
+    into the scratch past the block's rows."""
+    for k in range(8):
+        if not (mask >> k) & 1:
+            q = _SAVE + k * _SAVE_ROW
+            for c in range(_STATE_WIDTH):
+                W[q + c] = state[i + k, c]
+            for c in range(_OBS_DIM):
+                W[q + _STATE_WIDTH + c] = obs[i + k, c]
+            W[q + _SAVE_ROW - 3] = out[0, i + k]
+            W[q + _SAVE_ROW - 2] = out[1, i + k]
+            W[q + _SAVE_ROW - 1] = out[2, i + k]
+
+
+@nb.njit(**_JIT, inline="always")
+def _restore_rows(state, obs, out, i, mask, W):
+    """:func:`_save_rows` undone: the rows as they were."""
+    for k in range(8):
+        if not (mask >> k) & 1:
+            q = _SAVE + k * _SAVE_ROW
+            for c in range(_STATE_WIDTH):
+                state[i + k, c] = W[q + c]
+            for c in range(_OBS_DIM):
+                obs[i + k, c] = W[q + _STATE_WIDTH + c]
+            out[0, i + k] = W[q + _SAVE_ROW - 3]
+            out[1, i + k] = W[q + _SAVE_ROW - 2]
+            out[2, i + k] = W[q + _SAVE_ROW - 1]
 
 
 @nb.njit(**_JIT, inline="always")
@@ -670,7 +711,7 @@ def task_reset_se3(code, P, state, obs, M):
     lanes = M.shape[0] > 0
     no_out = np.empty((3, 0))
     no_action = np.empty((0, 5))
-    W = np.empty(_WIDTH * _B)
+    W = np.empty(_W_SIZE)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
         for j in range(nb_):
@@ -683,7 +724,7 @@ def task_reset_se3(code, P, state, obs, M):
 def task_outputs_se3(code, P, state, action, M):
     """:func:`releq_gym.envs.task_kernels.task_outputs` for SE(3)."""
     lanes = M.shape[0] > 0
-    W = np.empty(_WIDTH * _B)
+    W = np.empty(_W_SIZE)
     for i0 in range(0, state.shape[0], _B):
         nb_ = min(_B, state.shape[0] - i0)
         for j in range(nb_):

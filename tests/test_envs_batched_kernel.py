@@ -164,8 +164,8 @@ def test_every_lane_of_a_block_equals_the_single_environment(env_id, perturbatio
 @pytest.mark.parametrize("env_id", IDS)
 def test_every_lane_of_the_full_info_equals_the_single_environment(env_id):
     """``info="full"``: the step stores the output columns too (on SE(3) as transposes of 8
-    lanes, element by element in a partial group or beside a row due for an autoreset): every
-    ``info`` entry of every lane equals the single environment's."""
+    lanes, element by element in a partial group): every ``info`` entry of every lane equals the
+    single environment's."""
     n = 2 * BLOCK + 3
     lanes = [0, 7, 8, BLOCK - 1, BLOCK, 2 * BLOCK + 1, n - 1]
     actions = _actions(env_id, n)

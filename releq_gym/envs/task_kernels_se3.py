@@ -7,9 +7,10 @@ termination and charge, documented in :mod:`releq_gym.envs.task`) on the layout
 evaluation vectorized across its lanes (the rotation's logarithm as straight-line code: its skew
 part where the angle is at most pi/2, its symmetric part beyond, selected per lane). The rows move
 between the state array and the block in groups of 8 lanes as 8x8 transposes
-(:func:`releq_gym._transpose.transpose8`), element by element in a partial group and where a row
-is due for an autoreset. The single
-and the vector environment call the same kernel, so they agree bit for bit.
+(:func:`releq_gym._transpose.transpose8`; a group holding rows due for an autoreset, which the
+step leaves as they are, is stored so with those rows copied aside and put back), element by
+element in a partial group. The single and the vector environment call the same kernel, so they
+agree bit for bit.
 
 Pose error (``xi_re`` along ``e4``, a steady translation along the first body axis; a general
 translational ``xi_re`` is brought there by a change of body frame, :mod:`releq_gym.envs.config`):

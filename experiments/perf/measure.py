@@ -165,8 +165,8 @@ def bench_batched(
 
         samples = _interleaved(names, settings.repeats, measure, ticked)
         reference = _median(samples[f"{BATCH_REFERENCE}|default"])
-        by_id = sorted(names, key=lambda name: names.index(name.split("|")[0] + "|default"))
-        for name in by_id:  # the table's order: each id's variants together
+        table = [f"{env_id}|{variant}" for env_id in ids for variant in variants]
+        for name in [*table, f"{BATCH_REFERENCE}|default"]:  # each id's variants together
             env_id, variant = name.split("|")
             bench = benches[name]
             value = _median(samples[name])

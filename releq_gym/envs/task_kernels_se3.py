@@ -29,7 +29,16 @@ import numpy as np
 
 from .._numba import nb
 from .._transpose import transpose8
-from ..mechanics.kernels import BLOCK, FAST, ROWS_SE3, integrate_block_se3
+from ..mechanics.kernels import (
+    ATAN_P,
+    ATAN_Q,
+    BLOCK,
+    FAST,
+    PI_4,
+    ROWS_SE3,
+    TAN_PI_8,
+    integrate_block_se3,
+)
 from .layout import task_layout
 from .task_kernels import first_bad_action, gather_reset_rows, phase_clock, scatter_reset_rows
 from .threads import chunk_blocks, run_step
@@ -148,20 +157,6 @@ def _clip(x, limit):
     return limit if x != x else min(max(x, -limit), limit)
 
 
-# atan's rational approximation (Cephes, as releq_gym.mechanics.kernels.atan2): atan u = u + u z
-# p(z) / q(z), z = u^2, |u| <= tan(pi/8); p's coefficients p4 .. p0, q's (monic) q4 .. q0
-_AP = (
-    -8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
-    -1.228866684490136173410e2, -6.485021904942025371773e1,
-)  # fmt: skip
-_AQ = (
-    2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
-    4.853903996359136964868e2, 1.945506571482613964425e2,
-)  # fmt: skip
-_TAN_PI_8 = 0.41421356237309503
-_PI_4, _PI_4_LO = 0.7853981633974483, 3.061616997868383e-17  # pi/4 = _PI_4 + _PI_4_LO
-
-
 @nb.njit(**_JIT, inline="always")
 def _angle_ratio(s, c):
     """``atan2(s, c)`` for ``s >= 0`` as a ratio ``T / D`` (``D > 0``), so that a caller dividing
@@ -178,7 +173,7 @@ def _angle_ratio(s, c):
     swap = s > ac
     n = ac if swap else s
     d = s if swap else ac
-    reduce = n > _TAN_PI_8 * d
+    reduce = n > TAN_PI_8 * d
     N = n - d if reduce else n
     D = n + d if reduce else d
     if D == 0.0:
@@ -187,23 +182,24 @@ def _angle_ratio(s, c):
     w2 = w * w
     w3, w4 = w2 * w, w2 * w2
     w5 = w4 * w
-    P = _AP[0] * x + _AP[1] * w
-    P = P * x + _AP[2] * w2
-    P = P * x + _AP[3] * w3
-    P = P * x + _AP[4] * w4
-    Q = x + _AQ[0] * w
-    Q = Q * x + _AQ[1] * w2
-    Q = Q * x + _AQ[2] * w3
-    Q = Q * x + _AQ[3] * w4
-    Q = Q * x + _AQ[4] * w5
+    P = ATAN_P[0] * x + ATAN_P[1] * w
+    P = P * x + ATAN_P[2] * w2
+    P = P * x + ATAN_P[3] * w3
+    P = P * x + ATAN_P[4] * w4
+    Q = x + ATAN_Q[0] * w
+    Q = Q * x + ATAN_Q[1] * w2
+    Q = Q * x + ATAN_Q[2] * w3
+    Q = Q * x + ATAN_Q[3] * w4
+    Q = Q * x + ATAN_Q[4] * w5
     # atan(n / d) = base + r, r = N (Q + x P) / (D Q); the first quadrant's angle, then the second's
     r_num, den = N * (Q + x * P), D * Q
-    base = _PI_4 + _PI_4_LO if reduce else 0.0
+    # pi/4 and its multiples as the nearest doubles (PI_4 + PI_4_LO rounds to PI_4)
+    base = PI_4 if reduce else 0.0
     sign = 1.0
     if swap:  # pi/2 - atan(n / d)
-        base, sign = 2.0 * (_PI_4 + _PI_4_LO) - base, -1.0
+        base, sign = 2.0 * PI_4 - base, -1.0
     if c < 0.0:  # pi - the first quadrant's angle
-        base, sign = 4.0 * (_PI_4 + _PI_4_LO) - base, -sign
+        base, sign = 4.0 * PI_4 - base, -sign
     return base * den + sign * r_num, den
 
 

@@ -201,6 +201,21 @@ def _rows9(W, e):
     )  # fmt: skip
 
 
+#: atan's rational approximation on ``|u| <= tan(pi/8)`` (Cephes): ``atan u = u + u z P(z) / Q(z)``,
+#: ``z = u^2``; ``P``'s coefficients from ``z^4`` down to 1, ``Q``'s (monic, ``z^5`` left out) likewise.
+ATAN_P = (
+    -8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+    -1.228866684490136173410e2, -6.485021904942025371773e1,
+)  # fmt: skip
+ATAN_Q = (
+    2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+    4.853903996359136964868e2, 1.945506571482613964425e2,
+)  # fmt: skip
+TAN_PI_8 = 0.41421356237309503
+#: pi/4 as ``PI_4 + PI_4_LO`` (``PI_4`` the nearest double, ``PI_4_LO`` the rest)
+PI_4, PI_4_LO = 0.7853981633974483, 3.061616997868383e-17
+
+
 @nb.njit(**_JIT, inline="always")
 def atan2(y, x):
     """``atan2(y, x)`` in ``[-pi, pi]``, within 3 ulp of libm's (``tests/test_kernel_atan2.py``) and
@@ -216,25 +231,25 @@ def atan2(y, x):
     num = ax if swap else ay
     den = ay if swap else ax
     t = num / den if den != 0.0 else 0.0  # den is 0 only when both are; NaN stays NaN
-    reduce = t > 0.41421356237309503  # tan(pi/8)
+    reduce = t > TAN_PI_8
     u = (t - 1.0) / (t + 1.0) if reduce else t
     z = u * u
-    p = -8.750608600031904122785e-1 * z - 1.615753718733365076637e1
-    p = p * z - 7.500855792314704667340e1
-    p = p * z - 1.228866684490136173410e2
-    p = p * z - 6.485021904942025371773e1
-    q = z + 2.485846490142306297962e1
-    q = q * z + 1.650270098316988542046e2
-    q = q * z + 4.328810604912902668951e2
-    q = q * z + 4.853903996359136964868e2
-    q = q * z + 1.945506571482613964425e2
+    p = ATAN_P[0] * z + ATAN_P[1]
+    p = p * z + ATAN_P[2]
+    p = p * z + ATAN_P[3]
+    p = p * z + ATAN_P[4]
+    q = z + ATAN_Q[0]
+    q = q * z + ATAN_Q[1]
+    q = q * z + ATAN_Q[2]
+    q = q * z + ATAN_Q[3]
+    q = q * z + ATAN_Q[4]
     r = u + u * (z * p / q)
     if reduce:
-        r = 0.7853981633974483 + (r + 3.061616997868383e-17)
-    if swap:
-        r = 1.5707963267948966 - r + 6.123233995736766e-17
+        r = PI_4 + (r + PI_4_LO)
+    if swap:  # pi/2 - r (the multiples of PI_4 and PI_4_LO are exact)
+        r = 2.0 * PI_4 - r + 2.0 * PI_4_LO
     if math.copysign(1.0, x) < 0.0:
-        r = 3.141592653589793 - r + 1.2246467991473532e-16
+        r = 4.0 * PI_4 - r + 4.0 * PI_4_LO
     return -r if math.copysign(1.0, y) < 0.0 else r
 
 

@@ -5,8 +5,10 @@ The task kernels move each environment's state between its row of the state arra
 environment, columns side by side) and the block's structure of arrays (one row of lanes per
 component, :mod:`releq_gym.mechanics.kernels`). Element by element that is one scalar load and one
 scalar store per value at a stride, which the vectorizer cannot pack. Eight environments by eight
-components at a time it is eight packed loads, the three stages of a shuffle transpose (24
-``shufflevector`` of two 8-vectors) and eight packed stores.
+components at a time it is sixteen half-vector loads that put the two halves of each vector in
+place (a transpose's last stage done by the loads, as inserts the processor can issue on more than
+its one shuffle port), the remaining two stages of shuffles (16 ``shufflevector`` of two
+8-vectors) and eight packed stores.
 
 :func:`transpose8` builds the operation as a numba intrinsic (LLVM's ``<8 x double>`` vectors, which
 the back end lowers to the processor's width): with ``a`` the 8x8 matrix whose row ``r`` is
@@ -16,7 +18,7 @@ the back end lowers to the processor's width): with ``a`` the 8x8 matrix whose r
 * ``rows`` (a bit mask fixed when the intrinsic is built): only the columns ``k`` with bit ``k``
   set are written, the other rows of ``dst`` untouched;
 * ``keep`` (a bit mask): in each written row only the elements ``e`` with bit ``e`` set take the
-  new value; the others keep ``dst``'s (a read, a select and a write of the 8 elements);
+  new value; the others are not touched (a masked store);
 * ``float32``: ``dst`` is a float32 array, the values rounded to it as numpy's ``astype`` does.
 
 Data movement only (and the one rounding to float32): every value arrives unchanged, so the
@@ -33,35 +35,35 @@ from typing import Any
 
 from llvmlite import ir
 from numba import types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 __all__ = ["transpose8"]
 
 _LANES = 8
-# the three stages of the transpose: pairs of rows, then of pairs, then of quadruples
+# the two in-register stages of the transpose: pairs of rows, then pairs of pairs
 _LO1, _HI1 = [0, 8, 2, 10, 4, 12, 6, 14], [1, 9, 3, 11, 5, 13, 7, 15]
 _LO2, _HI2 = [0, 1, 8, 9, 4, 5, 12, 13], [2, 3, 10, 11, 6, 7, 14, 15]
-_LO4, _HI4 = [0, 1, 2, 3, 8, 9, 10, 11], [4, 5, 6, 7, 12, 13, 14, 15]
+_CONCAT = list(range(8))  # two 4-vectors side by side
 
 
-def _transpose(builder: Any, v: list[Any]) -> list[Any]:
-    """The columns of the 8x8 matrix whose rows are the vectors ``v``."""
+def _columns(builder: Any, p: list[Any]) -> list[Any]:
+    """The columns of the 8x8 matrix ``a`` from the vectors ``p``: ``p[r]`` (``r < 4``) holds
+    ``a[r, 0:4]`` and ``a[r + 4, 0:4]``, ``p[r + 4]`` holds ``a[r, 4:8]`` and ``a[r + 4, 4:8]``
+    (the halves exchanged as they are loaded). What is left is a 4x4 transpose within each half
+    of each vector: two stages of shuffles, 16 in all."""
     mask = ir.VectorType(ir.IntType(32), _LANES)
 
     def sh(a: Any, b: Any, m: list[int]) -> Any:
         return builder.shuffle_vector(a, b, ir.Constant(mask, m))
 
-    t = []
-    for r in range(0, 8, 2):  # t[r]: elements 0, 2, 4, 6 of rows r, r+1 interleaved; t[r+1]: odd
-        t += [sh(v[r], v[r + 1], _LO1), sh(v[r], v[r + 1], _HI1)]
-    u = []
-    for r in (0, 1, 4, 5):
-        u += [sh(t[r], t[r + 2], _LO2), sh(t[r], t[r + 2], _HI2)]
-    # u[0], u[1]: columns 0|4 and 2|6 of rows 0-3; u[2], u[3]: 1|5 and 3|7; u[4..7]: rows 4-7
     columns: list[Any] = [None] * _LANES
-    for a, k in ((0, 0), (1, 2), (2, 1), (3, 3)):
-        columns[k] = sh(u[a], u[a + 4], _LO4)
-        columns[k + 4] = sh(u[a], u[a + 4], _HI4)
+    for h in (0, 4):  # columns h .. h + 3, from p[h .. h + 3]
+        t = []
+        for r in (h, h + 2):  # pairs of rows interleaved: even elements, then odd
+            t += [sh(p[r], p[r + 1], _LO1), sh(p[r], p[r + 1], _HI1)]
+        columns[h], columns[h + 2] = sh(t[0], t[2], _LO2), sh(t[0], t[2], _HI2)
+        columns[h + 1], columns[h + 3] = sh(t[1], t[3], _LO2), sh(t[1], t[3], _HI2)
     return columns
 
 
@@ -100,19 +102,36 @@ def transpose8(rows: int = 0xFF, keep: int = 0xFF, float32: bool = False) -> Cal
                 index = builder.add(off, builder.mul(stride, ir.Constant(stride.type, k)))
                 return builder.bitcast(builder.gep(data, [index]), ty.as_pointer())
 
-            v = [builder.load(at(src_data, so, ss, r, vt), align=8) for r in range(_LANES)]
-            blend = ir.Constant(
-                ir.VectorType(ir.IntType(1), _LANES), [bool(keep >> e & 1) for e in range(_LANES)]
+            ht = ir.VectorType(ir.DoubleType(), 4)
+            half = ir.Constant(so.type, 4)
+            concat = ir.Constant(ir.VectorType(ir.IntType(32), _LANES), _CONCAT)
+
+            def halves(r: int, offset: Any) -> Any:  # a[r, c:c+4] beside a[r + 4, c:c+4]
+                lo = builder.load(at(src_data, offset, ss, r, ht), align=8)
+                hi = builder.load(at(src_data, offset, ss, r + 4, ht), align=8)
+                return builder.shuffle_vector(lo, hi, concat)
+
+            p = [halves(r, so) for r in range(4)] + [
+                halves(r, builder.add(so, half)) for r in range(4)
+            ]
+            i32 = ir.IntType(32)
+            blend_type = ir.VectorType(ir.IntType(1), _LANES)
+            align = ir.Constant(i32, 4 if float32 else 8)
+            masked_store = cgutils.get_or_insert_function(
+                builder.module,
+                ir.FunctionType(ir.VoidType(), [ot, ot.as_pointer(), i32, blend_type]),
+                f"llvm.masked.store.v8{'f32' if float32 else 'f64'}.p0",
             )
-            for k, column in enumerate(_transpose(builder, v)):
+            blend = ir.Constant(blend_type, [bool(keep >> e & 1) for e in range(_LANES)])
+            for k, column in enumerate(_columns(builder, p)):
                 if not rows >> k & 1:
                     continue
                 value = builder.fptrunc(column, ot) if float32 else column
                 pointer = at(dst_data, do, ds, k, ot)
-                if keep != 0xFF:
-                    old = builder.load(pointer, align=4 if float32 else 8)
-                    value = builder.select(blend, value, old)
-                builder.store(value, pointer, align=4 if float32 else 8)
+                if keep != 0xFF:  # a masked store: the other elements are not touched
+                    builder.call(masked_store, [value, pointer, align, blend])
+                else:
+                    builder.store(value, pointer, align=4 if float32 else 8)
             return context.get_dummy_value()
 
         return sig, codegen

@@ -382,8 +382,8 @@ def _step_block(I, Iinv, P, state, action, obs, active, i0, W, M, out, outputs):
         for r in range(6):
             W[(_WF + r) * _B + j] = state[i, _EXT + r]
         _load_action(action, i, W, j, 1)
-    for j in range(nb_):  # the clipped action (A) and the force inputs (U)
-        for k in range(5):
+    for k in range(5):  # the clipped action (A) and the force inputs (U), a row at a time
+        for j in range(nb_):  # (a loop over the lanes alone: vectorized)
             a = min(max(W[(_A + k) * _B + j], -1.0), 1.0)
             W[(_A + k) * _B + j] = a
             W[(_U + k) * _B + j] = mf * a

@@ -26,7 +26,7 @@ LANES = [0, 1, BLOCK - 1, BLOCK, 2 * BLOCK + 5, N - 1]  # first, inner, last lan
 
 def _vec(env_id: str, num_envs: int = N, **kw):
     return gym.make_vec(
-        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **KW, **kw
+        env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **{**KW, **kw}
     )
 
 
@@ -60,23 +60,31 @@ def _spied(env, calls):
     return env
 
 
+@pytest.mark.parametrize("perturbation", [KW["perturbation"], 0.0])
 @pytest.mark.parametrize("env_id", IDS)
-def test_threads_and_batch_size_change_no_bit(env_id):
+def test_threads_and_batch_size_change_no_bit(env_id, perturbation):
+    """With a perturbed reset the autoresets are drawn in Python; without, in the compiled step
+    (each thread resetting the rows of its chunk)."""
     if threads.max_threads() < 2:
         pytest.skip("one thread in numba's pool")
     actions = _actions(env_id)
-    one = _run(_vec(env_id, num_threads=1), actions)
+    kw = {"perturbation": perturbation}
+    one = _run(_vec(env_id, num_threads=1, **kw), actions)
     calls: list[int] = []
-    two = _run(_spied(_vec(env_id, num_threads=2), calls), actions)
+    env = _spied(_vec(env_id, num_threads=2, **kw), calls)
+    two = _run(env, actions)
+    assert (env.unwrapped._function != 0) == (perturbation == 0.0)  # the compiled autoreset
     assert len(calls) == STEPS and set(calls) == {2}  # every step went through the threads
+    ended = sum(int(np.count_nonzero(t | u)) for t, u in zip(one[3::5], one[4::5], strict=True))
+    assert ended > 10  # autoresets inside the run
     for a, b in zip(one, two, strict=True):
         np.testing.assert_array_equal(a, b)
     # a smaller batch: the same sub-environments in other lanes of other blocks
-    small = _run(_vec(env_id, num_envs=BLOCK + 7, num_threads=1), actions[:, : BLOCK + 7])
+    small = _run(_vec(env_id, num_envs=BLOCK + 7, num_threads=1, **kw), actions[:, : BLOCK + 7])
     for a, b in zip(one, small, strict=True):
         np.testing.assert_array_equal(a[: BLOCK + 7], b)
     # the adaptive policy (the default) switches modes freely: still the same numbers
-    adaptive = _vec(env_id, num_threads=2)
+    adaptive = _vec(env_id, num_threads=2, **kw)
     policy = adaptive.unwrapped.thread_policy
     policy.FIRST_RETRY = policy.retry = 3
     np.testing.assert_array_equal(_run(adaptive, actions)[-1], one[-1])

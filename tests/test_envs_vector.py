@@ -194,3 +194,31 @@ def test_vector_time_limit_from_make_vec():
     default = gym.make_vec("ReleqSatellite-v0", num_envs=2, vectorization_mode="vector_entry_point")
     single = gym.make("ReleqSatellite-v0")
     assert default.unwrapped.max_episode_steps == 2048 == single.spec.max_episode_steps
+
+
+@pytest.mark.parametrize("perturbation", [0.05, 0.0])  # 0: the compiled autoreset path
+@pytest.mark.parametrize("env_id", IDS)
+def test_returned_observations_are_never_written_again(env_id, perturbation):
+    """Each step returns a fresh array (no copy of a buffer the next step overwrites): every
+    array returned by ``reset`` or ``step`` keeps its values through later steps, autoresets
+    and partial resets, and the values are those a copy would have held."""
+    kw = {**KW, "perturbation": perturbation}
+    envs = gym.make_vec(env_id, num_envs=N, vectorization_mode="vector_entry_point", **kw)
+    actions = _actions(3, steps=60, m=M[env_id])
+    obs, _ = envs.reset(seed=11)
+    held = [(obs, obs.copy())]
+    ended = 0
+    for t, a in enumerate(actions):
+        if t == 30:  # a partial reset in the middle
+            mask = np.zeros(N, dtype=np.bool_)
+            mask[1] = True
+            obs, _ = envs.reset(options={"reset_mask": mask})
+        else:
+            obs, _, terminated, truncated, _ = envs.step(a)
+            ended += int(np.count_nonzero(terminated | truncated))
+        assert all(obs is not h for h, _ in held)
+        held.append((obs, obs.copy()))
+    assert ended > 3  # autoresets inside the run
+    for h, copy in held:
+        np.testing.assert_array_equal(h, copy)
+    envs.close()

@@ -64,6 +64,7 @@ from .layout import (
 from .threads import chunk_blocks, run_step
 
 __all__ = [
+    "step_blocks",
     "no_model",
     "phase_clock",
     "phase_table",
@@ -160,12 +161,12 @@ def task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outpu
     if bad >= 0:
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
-    _step_blocks(code, I, Iinv, P, state, action, obs, active, 0, blocks, M, out, outputs)
+    step_blocks(code, I, Iinv, P, state, action, obs, active, 0, blocks, M, out, outputs)
     return -1
 
 
 @nb.njit(**_FAST_JIT)
-def _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
+def step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
     """Blocks ``b0 .. b1 - 1``: the serial step, and each thread's chunk of the parallel one (a
     function of its own, so that the chunk is compiled as the serial step is: inlined into the
     ``prange`` body, the same code ran slower per row than the serial step)."""
@@ -184,7 +185,7 @@ def task_step_parallel(code, I, Iinv, P, state, action, obs, active, M, out, out
     blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
         b0, b1 = chunk_blocks(chunk, blocks, threads)
-        _step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
+        step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
     return -1
 
 

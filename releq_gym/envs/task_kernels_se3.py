@@ -44,6 +44,7 @@ from .task_kernels import first_bad_action, gather_reset_rows, phase_clock, scat
 from .threads import chunk_blocks, run_step
 
 __all__ = [
+    "step_blocks_se3",
     "LAYOUT",
     "task_autoreset_se3",
     "task_outputs_se3",
@@ -261,13 +262,13 @@ def task_step_se3_serial(code, I, Iinv, P, state, action, obs, active, M, out, o
     if bad >= 0:
         return bad
     blocks = (state.shape[0] + _B - 1) // _B
-    _step_blocks(I, Iinv, P, state, action, obs, active, 0, blocks, M, out, outputs)
+    step_blocks_se3(I, Iinv, P, state, action, obs, active, 0, blocks, M, out, outputs)
     return -1
 
 
 @nb.njit(**_FAST_JIT)
-def _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
-    """Blocks ``b0 .. b1 - 1`` (see ``task_kernels._step_blocks``)."""
+def step_blocks_se3(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs):
+    """Blocks ``b0 .. b1 - 1`` (see ``task_kernels.step_blocks``)."""
     W = np.empty(_W_SIZE)
     for b in range(b0, b1):
         _step_block(I, Iinv, P, state, action, obs, active, b * _B, W, M, out, outputs)
@@ -282,7 +283,7 @@ def task_step_se3_parallel(code, I, Iinv, P, state, action, obs, active, M, out,
     blocks = (state.shape[0] + _B - 1) // _B
     for chunk in nb.prange(threads):
         b0, b1 = chunk_blocks(chunk, blocks, threads)
-        _step_blocks(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
+        step_blocks_se3(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
     return -1
 
 

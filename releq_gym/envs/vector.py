@@ -276,13 +276,15 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 self._model[i] = randomizer.model_row(self._drawn[i])
             c.sample_reset(rng, parsed, self._state[i])
         self.info_generation += 1
+        # the last observation returned may be held by the caller: the reset writes a copy
+        self._obs = self._obs.copy()
         c.reset_rows(self._state, self._obs, mask, self._model)
         if mask is self._all or mask.all():
             self._outputs_stale = False  # every row's outputs were just computed
         self._autoreset[mask] = False
         self._update_function()
         self._was_reset = True
-        return self._obs.copy(), self._info(mask.copy())
+        return self._obs, self._info(mask.copy())
 
     def step(
         self, actions: Any
@@ -303,11 +305,14 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
         outputs = self._outputs_read or self.info_mode == "full"
         rewards = np.empty(n)
         flags = np.empty((2, n), dtype=np.bool_)
+        # a fresh observation array, returned as it is: every row is written (stepped, or reset
+        # by the autoreset), and the caller's arrays are never written again
+        obs = np.empty_like(self._obs)
         bad = self.thread_policy.run(
             c.vector_step_serial,
             c.vector_step_parallel,
             (
-                *c.step_args(self._state, buffer, self._obs, self._autoreset, self._model,
+                *c.step_args(self._state, buffer, obs, self._autoreset, self._model,
                              self._out, outputs),
                 self._function, self._rng_addresses, c.reset_ranges, rewards, flags,
             ),
@@ -319,11 +324,12 @@ class ReleqVectorEnv(TaskAttributes, VectorEnv):
                 f"actions must be finite, got {buffer[bad].tolist()} for sub-environment {bad}"
             )
         self._actions, self._next_actions = buffer, self._actions
+        self._obs = obs
         self._outputs_stale = not outputs
         self._outputs_read = False
         if rows is not None and rows.size:
             self._python_autoreset(rows)
-        return self._obs.copy(), rewards, flags[0], flags[1], self._info(self._all)
+        return obs, rewards, flags[0], flags[1], self._info(self._all)
 
     def _python_autoreset(self, rows: np.ndarray) -> None:
         """The autoreset of ``rows`` drawn in Python: randomized parameters, a perturbed initial

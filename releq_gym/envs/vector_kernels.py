@@ -1,8 +1,8 @@
 """The vector environment's whole step in one compiled call: the task step, the autoresets, the flags.
 
-:func:`vector_step_serial` (and :func:`vector_step_parallel`, the task step over threads) does what
-:meth:`releq_gym.envs.ReleqVectorEnv.step` would otherwise do with several calls from Python, in
-the same order and with the same numbers:
+:func:`vector_step_serial` (and :func:`vector_step_parallel`, the same over threads, each doing
+all three for its chunk of rows) does what :meth:`releq_gym.envs.ReleqVectorEnv.step` would
+otherwise do with several calls from Python, with the same numbers:
 
 1. the task step of every row not due for an autoreset (:func:`~.task_kernels.task_step_serial`
    or its SE(3) twin, by ``code``);
@@ -25,9 +25,10 @@ from typing import Any
 import numpy as np
 
 from .._numba import nb
-from ..mechanics.kernels import SE3_CODE
-from .task_kernels import task_autoreset, task_step_parallel, task_step_serial
-from .task_kernels_se3 import task_autoreset_se3, task_step_se3_parallel, task_step_se3_serial
+from ..mechanics.kernels import BLOCK, SE3_CODE
+from .task_kernels import first_bad_action, step_blocks, task_autoreset, task_step_serial
+from .task_kernels_se3 import step_blocks_se3, task_autoreset_se3, task_step_se3_serial
+from .threads import chunk_blocks
 from .uniforms import draw_rows
 
 __all__ = ["vector_step_parallel", "vector_step_serial"]
@@ -49,30 +50,39 @@ def vector_step_serial(
     if bad >= 0:
         return bad
     _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
-    _finish(out, auto, rewards, flags)
+    _finish(out, auto, rewards, flags, 0, auto.shape[0])
     return -1
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, parallel=True)
 def vector_step_parallel(
     code, I, Iinv, P, state, action, obs, auto, M, out, outputs, function, addresses, ranges,
     rewards, flags, threads,
 ):  # fmt: skip
-    """:func:`vector_step_serial` with the task step over ``threads`` threads (the autoresets,
-    a few rows, on the calling thread)."""
+    """:func:`vector_step_serial` over ``threads`` threads: each takes a contiguous chunk of blocks
+    (``threads.chunk_blocks``, the split of the parallel task step) and does the whole step of its
+    rows: the task step, the autoresets of its rows due for one, their rewards and flags (the same
+    numbers: every row's work depends on that row alone)."""
     active = ~auto
-    if code == SE3_CODE:
-        bad = task_step_se3_parallel(
-            code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads
-        )
-    else:
-        bad = task_step_parallel(
-            code, I, Iinv, P, state, action, obs, active, M, out, outputs, threads
-        )
+    bad = first_bad_action(action, active)
     if bad >= 0:
         return bad
-    _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
-    _finish(out, auto, rewards, flags)
+    due = np.flatnonzero(auto) if function != 0 else np.empty(0, dtype=np.int64)
+    u = np.empty((due.shape[0], 2))
+    rows = state.shape[0]
+    blocks = (rows + BLOCK - 1) // BLOCK
+    for chunk in nb.prange(threads):
+        b0, b1 = chunk_blocks(chunk, blocks, threads)
+        if code == SE3_CODE:
+            step_blocks_se3(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
+        else:
+            step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
+        lo, hi = min(rows, b0 * BLOCK), min(rows, b1 * BLOCK)
+        r0, r1 = np.searchsorted(due, lo), np.searchsorted(due, hi)
+        if r1 > r0:  # this chunk's rows due for an autoreset
+            _reset_rows(code, P, state, obs, M, out, function, addresses, ranges, due[r0:r1],
+                        u[r0:r1])  # fmt: skip
+        _finish(out, auto, rewards, flags, lo, hi)
     return -1
 
 
@@ -84,7 +94,13 @@ def _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges):
     rows = np.flatnonzero(auto)
     if rows.shape[0] == 0:
         return
-    u = np.empty((rows.shape[0], 2))
+    _reset_rows(code, P, state, obs, M, out, function, addresses, ranges, rows,
+                np.empty((rows.shape[0], 2)))  # fmt: skip
+
+
+@nb.njit(**_JIT, inline="always")
+def _reset_rows(code, P, state, obs, M, out, function, addresses, ranges, rows, u):
+    """The autoreset of ``rows``: their uniforms ``u`` from their generators, then the reset."""
     draw_rows(function, addresses, rows, u)
     if code == SE3_CODE:
         task_autoreset_se3(code, P, state, obs, M, rows, u, ranges, out)
@@ -93,10 +109,10 @@ def _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges):
 
 
 @nb.njit(**_JIT, inline="always")
-def _finish(out, auto, rewards, flags):
-    """The step's rewards and flags (a row reset in it: 0, ``False``), and ``auto`` becomes the
-    rows that ended (due for an autoreset next)."""
-    for i in range(auto.shape[0]):
+def _finish(out, auto, rewards, flags, lo, hi):
+    """The step's rewards and flags of rows ``lo .. hi - 1`` (a row reset in it: 0, ``False``),
+    and ``auto`` becomes the rows that ended (due for an autoreset next)."""
+    for i in range(lo, hi):
         if auto[i]:
             rewards[i] = 0.0
             flags[0, i] = False

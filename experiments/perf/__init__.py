@@ -1,6 +1,6 @@
 """Performance benchmark of the releq_gym environments against Gymnasium's own, in one run.
 
-Run ``python -m experiments.perf`` (about 3 minutes on 2 cores) or ``python -m experiments.perf
+Run ``python -m experiments.perf`` (about 5 minutes on 2 cores) or ``python -m experiments.perf
 --quick`` (seconds; checks that everything runs, the figures mean nothing). Every figure is a
 median over repeats, and the repeats of the environments being compared are interleaved, so
 that the ratios stay meaningful on a shared, noisy machine. Sections:
@@ -9,7 +9,7 @@ that the ratios stay meaningful on a shared, noisy machine. Sections:
     the clock starts, ``reset()`` when an episode ends: steps per second next to ``Pendulum-v1``
     and ``CartPole-v1``. Target: at least 1.5x Pendulum-v1.
 (b) batched environment (``gym.make_vec(..., vectorization_mode=None)``, i.e. the id's
-    ``vector_entry_point``) at N = 1, 64, 1024, 8192, environment steps per second (N per
+    ``vector_entry_point``) at N = 1, 64, 1024, 4096, 8192, environment steps per second (N per
     ``step()``), next to ``CartPoleVectorEnv`` at the same N; at N = 1024 and 8192 also on one
     thread (``num_threads=1``) and with the full ``info`` every step (``info="full"``), with the
     flops per env-step and the GFLOP/s against the machine's float64 peak. Targets

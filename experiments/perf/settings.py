@@ -76,7 +76,8 @@ class Settings:
         return cls(
             repeats=5,
             single_steps=20_000,
-            batch_sizes=(1, 64, 1024, 8192),
+            # 4096: where a thread's rows (2048) still fit a 2 MiB L2 cache for every id
+            batch_sizes=(1, 64, 1024, 4096, 8192),
             batch_seconds=0.3,
             variant_sizes=(1024, 8192),
             ppo_timesteps=4096,

@@ -64,12 +64,12 @@ from .layout import (
 from .threads import chunk_blocks, run_step
 
 __all__ = [
-    "step_blocks",
     "no_model",
     "phase_clock",
     "phase_table",
     "gather_reset_rows",
     "scatter_reset_rows",
+    "step_blocks",
     "task_autoreset",
     "task_outputs",
     "task_reset",

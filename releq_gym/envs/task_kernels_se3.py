@@ -44,8 +44,8 @@ from .task_kernels import first_bad_action, gather_reset_rows, phase_clock, scat
 from .threads import chunk_blocks, run_step
 
 __all__ = [
-    "step_blocks_se3",
     "LAYOUT",
+    "step_blocks_se3",
     "task_autoreset_se3",
     "task_outputs_se3",
     "task_reset_se3",

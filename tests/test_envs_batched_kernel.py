@@ -312,3 +312,34 @@ def test_info_modes(env_id):
     assert "expired" in repr(kept)
     for key in fi:  # a copy taken before the next step stays what it was
         np.testing.assert_array_equal(copied[key], fi[key])
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_task_kernels_step_over_threads_as_on_one(env_id):
+    """The task kernels' own entry point (``task_step``, ``task_step_se3``) run over two threads
+    gives the rows, observations and outputs of one thread, bit for bit."""
+    if threads.max_threads() < 2:
+        pytest.skip("one thread in numba's pool")
+    from releq_gym.envs.task_kernels import task_step
+    from releq_gym.envs.task_kernels_se3 import task_step_se3
+    from releq_gym.mechanics.kernels import SE3_CODE
+
+    vec = _vec(env_id, num_threads=1)
+    vec.reset(seed=4)
+    for a in _actions(env_id)[:3]:
+        vec.step(a)
+    native = vec.unwrapped
+    c = native._config
+    step = task_step_se3 if c.code == SE3_CODE else task_step
+    action = np.random.default_rng(2).uniform(-1.3, 1.3, size=native._next_actions.shape)
+    active = np.random.default_rng(3).random(N) > 0.1
+    runs = []
+    for count in (1, 2):
+        state, obs, out = native._state.copy(), native._obs.copy(), np.zeros((3, N))
+        bad = step(c.code, c.I, c.Iinv, c.params, state, action, obs, active, threads=count,
+                   model=native._model, out=out)  # fmt: skip
+        assert bad == -1
+        runs.append((state, obs, out))
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(runs[0][0], native._state)  # the step moved the rows

@@ -58,14 +58,12 @@ from .task_kernels import (
     task_autoreset,
     task_outputs,
     task_reset,
-    task_step_parallel,
     task_step_serial,
 )
 from .task_kernels_se3 import (
     task_autoreset_se3,
     task_outputs_se3,
     task_reset_se3,
-    task_step_se3_parallel,
     task_step_se3_serial,
 )
 from .uniforms import NEXT_DOUBLE, draw_rows
@@ -204,7 +202,6 @@ class TaskConfig:
     layout: TaskLayout = field(init=False, repr=False)
     frame: np.ndarray | None = field(init=False, repr=False)
     task_step_serial: Any = field(init=False, repr=False)
-    task_step_parallel: Any = field(init=False, repr=False)
     task_reset: Any = field(init=False, repr=False)
     task_autoreset: Any = field(init=False, repr=False)
     task_outputs: Any = field(init=False, repr=False)
@@ -255,13 +252,11 @@ class TaskConfig:
             self.task_autoreset = task_autoreset_se3
             self.task_outputs = task_outputs_se3
             self.task_step_serial = task_step_se3_serial
-            self.task_step_parallel = task_step_se3_parallel
         else:
             self.task_reset = task_reset
             self.task_autoreset = task_autoreset
             self.task_outputs = task_outputs
             self.task_step_serial = task_step_serial
-            self.task_step_parallel = task_step_parallel
         # the vector environment's whole step (task step, autoresets, flags; any group)
         self.vector_step_serial = vector_step_serial
         self.vector_step_parallel = vector_step_parallel
@@ -433,8 +428,8 @@ class TaskConfig:
         out: np.ndarray,
         outputs: bool = True,
     ) -> tuple[Any, ...]:
-        """The arguments of ``task_step_serial`` for these arrays (``task_step_parallel`` takes
-        the thread count after them); ``outputs=False``: the step leaves the output columns to
+        """The arguments of ``task_step_serial`` for these arrays (the task kernels'
+        ``task_step_parallel`` takes the thread count after them); ``outputs=False``: the step leaves the output columns to
         :meth:`refresh_outputs`."""
         return (
             self.code, self.I, self.Iinv, self.params, state, action, obs, active, model, out,

@@ -49,8 +49,9 @@ def vector_step_serial(
         bad = task_step_serial(code, I, Iinv, P, state, action, obs, active, M, out, outputs)
     if bad >= 0:
         return bad
-    _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges)
-    _finish(out, auto, rewards, flags, 0, auto.shape[0])
+    due = _due(auto, function)
+    _after_step(code, P, state, obs, M, out, function, addresses, ranges, auto, due,
+                np.empty((due.shape[0], 2)), rewards, flags, 0, state.shape[0])  # fmt: skip
     return -1
 
 
@@ -67,7 +68,7 @@ def vector_step_parallel(
     bad = first_bad_action(action, active)
     if bad >= 0:
         return bad
-    due = np.flatnonzero(auto) if function != 0 else np.empty(0, dtype=np.int64)
+    due = _due(auto, function)
     u = np.empty((due.shape[0], 2))
     rows = state.shape[0]
     blocks = (rows + BLOCK - 1) // BLOCK
@@ -77,35 +78,34 @@ def vector_step_parallel(
             step_blocks_se3(I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
         else:
             step_blocks(code, I, Iinv, P, state, action, obs, active, b0, b1, M, out, outputs)
-        lo, hi = min(rows, b0 * BLOCK), min(rows, b1 * BLOCK)
-        r0, r1 = np.searchsorted(due, lo), np.searchsorted(due, hi)
-        if r1 > r0:  # this chunk's rows due for an autoreset
-            _reset_rows(code, P, state, obs, M, out, function, addresses, ranges, due[r0:r1],
-                        u[r0:r1])  # fmt: skip
-        _finish(out, auto, rewards, flags, lo, hi)
+        _after_step(code, P, state, obs, M, out, function, addresses, ranges, auto, due, u,
+                    rewards, flags, min(rows, b0 * BLOCK), min(rows, b1 * BLOCK))  # fmt: skip
     return -1
 
 
 @nb.njit(**_JIT, inline="always")
-def _autoreset(code, P, state, obs, auto, M, out, function, addresses, ranges):
-    """Reset the rows due for it (``auto``) from their generators, unless ``function`` is 0."""
-    if function == 0:
-        return
-    rows = np.flatnonzero(auto)
-    if rows.shape[0] == 0:
-        return
-    _reset_rows(code, P, state, obs, M, out, function, addresses, ranges, rows,
-                np.empty((rows.shape[0], 2)))  # fmt: skip
+def _due(auto, function):
+    """The rows due for an autoreset that the compiled step does (none when ``function`` is 0:
+    the caller draws them)."""
+    return np.flatnonzero(auto) if function != 0 else np.empty(0, dtype=np.int64)
 
 
 @nb.njit(**_JIT, inline="always")
-def _reset_rows(code, P, state, obs, M, out, function, addresses, ranges, rows, u):
-    """The autoreset of ``rows``: their uniforms ``u`` from their generators, then the reset."""
-    draw_rows(function, addresses, rows, u)
-    if code == SE3_CODE:
-        task_autoreset_se3(code, P, state, obs, M, rows, u, ranges, out)
-    else:
-        task_autoreset(code, P, state, obs, M, rows, u, ranges, out)
+def _after_step(
+    code, P, state, obs, M, out, function, addresses, ranges, auto, due, u, rewards, flags, lo, hi
+):  # fmt: skip
+    """After the task step of rows ``lo .. hi - 1``: the autoreset of those of ``due`` (sorted)
+    among them (their uniforms into the same rows of ``u``, from their generators), then the
+    rows' rewards and flags."""
+    r0, r1 = np.searchsorted(due, lo), np.searchsorted(due, hi)
+    if r1 > r0:
+        rows, draws = due[r0:r1], u[r0:r1]
+        draw_rows(function, addresses, rows, draws)
+        if code == SE3_CODE:
+            task_autoreset_se3(code, P, state, obs, M, rows, draws, ranges, out)
+        else:
+            task_autoreset(code, P, state, obs, M, rows, draws, ranges, out)
+    _finish(out, auto, rewards, flags, lo, hi)
 
 
 @nb.njit(**_JIT, inline="always")

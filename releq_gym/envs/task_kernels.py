@@ -220,7 +220,7 @@ def _step_block(code, I, Iinv, P, state, action, obs, active, i0, W, M, out, out
         _load_task(state, i, W, j, state[i, COL_STEP] + 1.0)
         W[_A * _B + j] = min(max(action[i, 0], -1.0), 1.0)
         W[(_A + 1) * _B + j] = min(max(action[i, 1], -1.0), 1.0)
-    _evaluate_lanes(code, P, W, nb_, lanes)
+    _evaluate_lanes(code, P, W, nb_, lanes, outputs)
     _store(P, state, obs, active, i0, nb_, W, True, out, outputs)
 
 
@@ -346,24 +346,36 @@ def _clip(x, limit):
 
 
 @nb.njit(**_FAST_JIT)
-def _evaluate_lanes(code, P, W, nb_, lanes):
+def _evaluate_lanes(code, P, W, nb_, lanes, outputs=True):
     """:func:`_evaluate_body` for the block's group (a compiled function per group, called once per
-    block: inlined into the step it would slow the integrator's loops)."""
-    if lanes:
-        if code == 0:
-            _evaluate_body(0, True, P, W, nb_)
-        else:
-            _evaluate_body(1, True, P, W, nb_)
-    elif code == 0:
-        _evaluate_body(0, False, P, W, nb_)
+    block: inlined into the step it would slow the integrator's loops); ``outputs=False`` for a step
+    that leaves the output columns to :func:`task_outputs`."""
+    if outputs:
+        _evaluate_group(code, True, P, W, nb_, lanes)
     else:
-        _evaluate_body(1, False, P, W, nb_)
+        _evaluate_group(code, False, P, W, nb_, lanes)
 
 
 @nb.njit(**_JIT, inline="always")
-def _evaluate_body(code, lanes, P, W, nb_):
+def _evaluate_group(code, outputs, P, W, nb_, lanes):
+    """:func:`_evaluate_body` with the group (``code``) and ``lanes`` as literals."""
+    if lanes:
+        if code == 0:
+            _evaluate_body(0, True, outputs, P, W, nb_)
+        else:
+            _evaluate_body(1, True, outputs, P, W, nb_)
+    elif code == 0:
+        _evaluate_body(0, False, outputs, P, W, nb_)
+    else:
+        _evaluate_body(1, False, outputs, P, W, nb_)
+
+
+@nb.njit(**_JIT, inline="always")
+def _evaluate_body(code, lanes, outputs, P, W, nb_):
     """Observation, cost terms and flags of every lane: straight-line code (branches as selects),
-    vectorized across the lanes (``lanes``: each lane's speed row from its rows)."""
+    vectorized across the lanes (``lanes``: each lane's speed row from its rows). Without
+    ``outputs`` (a literal) only the rows the step stores then: the observation's, the reward,
+    the flags (not the pose error, the speed, the transverse velocity, the costs)."""
     L = P[P_XI_LIMIT]
     lim0, lim1 = P[P_POSE_LIMIT], P[P_POSE_LIMIT + 1]
     sr0, sr1, sr2 = P[P_SPEED_ROW], P[P_SPEED_ROW + 1], P[P_SPEED_ROW + 2]
@@ -403,9 +415,6 @@ def _evaluate_body(code, lanes, P, W, nb_):
             q0, q1, q2 = W[_LS * _B + j], W[(_LS + 1) * _B + j], W[(_LS + 2) * _B + j]
         else:
             q0, q1, q2 = sr0, sr1, sr2
-        speed = q0 * x0 + q1 * x1 + q2 * x2
-        d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
-        transverse = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         # --- what the agent sees (clipped into the box); the reward is a function of it
         y0, y1, y2 = _clip(x0, L), _clip(x1, L), _clip(x2, L)
         p0, p1 = _clip(e0, lim0), _clip(e1, lim1)
@@ -430,17 +439,20 @@ def _evaluate_body(code, lanes, P, W, nb_):
         penalty = max(max_steps - step, 0.0) * dt * rate if diverged else 0.0
         W[_Y * _B + j], W[(_Y + 1) * _B + j], W[(_Y + 2) * _B + j] = y0, y1, y2
         W[_P * _B + j], W[(_P + 1) * _B + j] = p0, p1
-        W[_E * _B + j], W[(_E + 1) * _B + j] = e0, e1
-        W[_SP * _B + j] = speed
-        W[_TR * _B + j] = transverse
         W[_RW * _B + j] = -dt * rate - penalty
-        W[_C * _B + j] = cost_speed
-        W[(_C + 1) * _B + j] = cost_transverse
-        W[(_C + 2) * _B + j] = cost_pose
-        W[(_C + 3) * _B + j] = cost_force
         W[_DV * _B + j] = 1.0 if diverged else 0.0
         W[_TC * _B + j] = 1.0 if step >= max_steps else 0.0
-        W[_PN * _B + j] = penalty
+        if outputs:
+            speed = q0 * x0 + q1 * x1 + q2 * x2
+            d0, d1, d2 = x0 - speed * z0, x1 - speed * z1, x2 - speed * z2
+            W[_E * _B + j], W[(_E + 1) * _B + j] = e0, e1
+            W[_SP * _B + j] = speed
+            W[_TR * _B + j] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            W[_C * _B + j] = cost_speed
+            W[(_C + 1) * _B + j] = cost_transverse
+            W[(_C + 2) * _B + j] = cost_pose
+            W[(_C + 3) * _B + j] = cost_force
+            W[_PN * _B + j] = penalty
 
 
 @nb.njit(**_FAST_JIT)

@@ -28,6 +28,24 @@ def _git(*args: str) -> str | None:
     return out.stdout.strip()
 
 
+def cpu_caches(root: str = "/sys/devices/system/cpu/cpu0/cache") -> dict[str, str]:
+    """The first processor's caches as Linux reports them (``{"L1d": "48K", "L1i": "32K", "L2":
+    "1024K", "L3": "32768K"}``; each the size one core sees, so that benchmark ratios that depend
+    on what fits in a cache can be read), or ``{}`` where ``root`` does not exist."""
+    caches: dict[str, str] = {}
+    try:
+        entries = sorted(Path(root).glob("index*"))
+        for entry in entries:
+            level = (entry / "level").read_text(encoding="utf-8").strip()
+            kind = (entry / "type").read_text(encoding="utf-8").strip()
+            size = (entry / "size").read_text(encoding="utf-8").strip()
+            suffix = {"Data": "d", "Instruction": "i"}.get(kind, "")
+            caches[f"L{level}{suffix}"] = size
+    except OSError:
+        return {}
+    return caches
+
+
 def environment_info() -> dict[str, Any]:
     """Machine, package versions and git commit, for configs and benchmark tables."""
     from importlib import metadata
@@ -68,6 +86,7 @@ def environment_info() -> dict[str, Any]:
             "cpu_count": os.cpu_count(),
             "affinity": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
             "numba_vectors": vector_width(),
+            "caches": cpu_caches(),
         },
         "versions": versions,
         "git_commit": commit,

@@ -138,6 +138,10 @@ def test_quick_run_end_to_end(tmp_path):
         assert inside == pytest.approx(row["kernel_ns"])  # the autoresets are inside the kernel
         assert row["python_ns"] + row["kernel_ns"] == pytest.approx(row["step_ns"])
     assert "Machine:" in markdown
+    caches = results["machine"]["caches"]  # where Linux reports them, the line names them
+    assert ("caches a core sees: " in markdown) == bool(caches)
+    for name, size in caches.items():
+        assert name == "L1i" or f"{name} {size}" in markdown
 
 
 def test_flop_counts_follow_the_groups():
@@ -168,3 +172,19 @@ def test_write_atomic_replaces(tmp_path):
     atomic_write_text(path, "2")
     assert path.read_text() == "2"
     assert [p.name for p in tmp_path.iterdir()] == ["out.json"]
+
+
+def test_cpu_caches_read_a_sysfs_tree(tmp_path):
+    """Each index directory's level, type and size become one entry; a missing tree gives none."""
+    from agents.provenance import cpu_caches
+
+    for index, (level, kind, size) in enumerate(
+        [("1", "Data", "48K"), ("1", "Instruction", "32K"), ("2", "Unified", "1024K"),
+         ("3", "Unified", "32768K")]
+    ):  # fmt: skip
+        entry = tmp_path / f"index{index}"
+        entry.mkdir()
+        for name, value in (("level", level), ("type", kind), ("size", size)):
+            (entry / name).write_text(value + "\n")
+    assert cpu_caches(str(tmp_path)) == {"L1d": "48K", "L1i": "32K", "L2": "1024K", "L3": "32768K"}
+    assert cpu_caches(str(tmp_path / "absent")) == {}

@@ -33,9 +33,21 @@ def machine_info() -> dict[str, Any]:
         "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
         "platform": machine["platform"],
         "numba_vectors": machine["numba_vectors"],
+        "caches": machine.get("caches", {}),
         **{name: version for name, version in info["versions"].items()},
         "git": None if commit is None else commit[:12] + ("-dirty" if info["git_dirty"] else ""),
     }
+
+
+def _caches(machine: dict[str, Any]) -> str:
+    """``"caches a core sees: L1d 48K, L2 1024K, L3 32768K"`` (what fits in them sets some
+    ratios), or that a run did not record them."""
+    caches = machine.get("caches") or {}
+    if not caches:
+        return "caches not recorded"
+    return "caches a core sees: " + ", ".join(
+        f"{name} {size}" for name, size in caches.items() if name != "L1i"
+    )
 
 
 def _paired(samples: Sequence[float], other: Sequence[float]) -> list[float]:
@@ -319,7 +331,8 @@ def to_markdown(results: dict[str, Any]) -> str:
         f"{settings['ppo_timesteps']} timesteps, {settings['ppo_envs']} env).",
         "",
         f"Machine: {machine['cpu']}, {machine['logical_cores']} logical cores "
-        f"(load {machine['load_average_1min']} at start), {machine['platform']}; "
+        f"({_caches(machine)}; load {machine['load_average_1min']} at start), "
+        f"{machine['platform']}; "
         f"Python {machine['python']}, NumPy {machine['numpy']}, numba {machine.get('numba')} "
         f"(vectors: {machine.get('numba_vectors', 'not recorded')}), "
         f"Gymnasium {machine['gymnasium']}, SB3 {machine.get('stable_baselines3')}, "

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from releq_gym._numba import vector_width
+from releq_gym.envs import task_kernels
 from releq_gym.mechanics import kernels
 from releq_gym.systems import planar_body, satellite, underwater_vehicle
 
@@ -62,39 +63,52 @@ def test_block_integrator_is_vectorized(group):
         assert len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd)\s+[^\n]*zmm", asm)) >= 50
 
 
+def _lazy_evaluation(code, P, W, nb_, lanes):
+    """The SE(2)/SO(3) evaluation of a step that leaves the output columns to ``info`` (the
+    default): the group's literal ``outputs=False`` bodies alone, inlined here so that the
+    assembly holds nothing else."""
+    task_kernels._evaluate_group(code, False, P, W, nb_, lanes)
+
+
 def _task_cases():
     import gymnasium as gym
 
-    from releq_gym.envs import task_kernels, task_kernels_se3
+    from releq_gym.envs import task_kernels_se3
 
     cases = {}
     for env_id in ("ReleqPlanarBody-v0", "ReleqSatellite-v0"):
         config = gym.make(env_id).unwrapped._config
         W = np.zeros(task_kernels._WIDTH * kernels.BLOCK)
         for lanes in (False, True):
-            cases[env_id, lanes] = (
-                task_kernels._evaluate_lanes,
-                (config.code, config.params, W, kernels.BLOCK, lanes),
-            )
+            args = (config.code, config.params, W, kernels.BLOCK, lanes)
+            cases[env_id, lanes, True] = (task_kernels._evaluate_lanes.py_func, args)
+            cases[env_id, lanes, False] = (_lazy_evaluation, args)
     config = gym.make("ReleqUnderwaterVehicle-v0").unwrapped._config
     W = np.zeros(task_kernels_se3._WIDTH * kernels.BLOCK)
-    for lanes, function in (
-        (False, task_kernels_se3._costs),
-        (True, task_kernels_se3._costs_lanes),
+    for lanes, outputs, function in (
+        (False, True, task_kernels_se3._costs),
+        (True, True, task_kernels_se3._costs_lanes),
+        (False, False, task_kernels_se3._costs_lazy),
+        (True, False, task_kernels_se3._costs_lanes_lazy),
     ):
-        cases["ReleqUnderwaterVehicle-v0", lanes] = (function, (config.params, W, kernels.BLOCK))
+        cases["ReleqUnderwaterVehicle-v0", lanes, outputs] = (
+            function.py_func,
+            (config.params, W, kernels.BLOCK),
+        )
     return cases
 
 
+@pytest.mark.parametrize("outputs", [True, False], ids=["full", "lazy"])
 @pytest.mark.parametrize("lanes", [False, True])
 @pytest.mark.parametrize(
     "env_id", ["ReleqPlanarBody-v0", "ReleqSatellite-v0", "ReleqUnderwaterVehicle-v0"]
 )
-def test_task_evaluation_is_vectorized(env_id, lanes):
+def test_task_evaluation_is_vectorized(env_id, lanes, outputs):
     """The lane-wise evaluation of the task (observation, costs, flags) is packed SIMD too, with
-    the shared system and with per-lane systems."""
-    function, args = _task_cases()[env_id, lanes]
-    fresh = nb.njit(fastmath=kernels.FAST, error_model="numpy")(function.py_func)
+    the shared system and with per-lane systems, for a step that stores the output columns and
+    for one that leaves them to ``info``."""
+    function, args = _task_cases()[env_id, lanes, outputs]
+    fresh = nb.njit(fastmath=kernels.FAST, error_model="numpy")(function)
     fresh(*args)
     asm = "\n".join(fresh.inspect_asm().values())
     packed = len(re.findall(r"\bv(?:fn?m(?:add|sub)\d{3}pd|mulpd|addpd|subpd)\b", asm))

@@ -33,7 +33,7 @@ def machine_info() -> dict[str, Any]:
         "load_average_1min": round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None,
         "platform": machine["platform"],
         "numba_vectors": machine["numba_vectors"],
-        "caches": machine.get("caches", {}),
+        "caches": machine["caches"],
         **{name: version for name, version in info["versions"].items()},
         "git": None if commit is None else commit[:12] + ("-dirty" if info["git_dirty"] else ""),
     }
